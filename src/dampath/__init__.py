@@ -1,0 +1,27 @@
+"""dampath: constrained velocity inverse kinematics for redundant robot arms.
+
+SI units throughout (m, rad, s). The public API is re-exported here.
+"""
+
+from importlib.metadata import PackageNotFoundError, version
+
+from dampath.errors import ConfigError, DampathError, InputError, RobotModelError
+from dampath.robots import KaerotOptions, Limits, Robot, kaerot, to_urdf
+
+try:
+    __version__ = version("dampath")
+except PackageNotFoundError:  # running from a source tree that is not installed
+    __version__ = "0.0.0"
+
+__all__ = [
+    "ConfigError",
+    "DampathError",
+    "InputError",
+    "KaerotOptions",
+    "Limits",
+    "Robot",
+    "RobotModelError",
+    "__version__",
+    "kaerot",
+    "to_urdf",
+]

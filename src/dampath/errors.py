@@ -1,0 +1,38 @@
+"""Typed errors raised by dampath.
+
+Every error names the offending field and its value, so that a caller (or the CLI, which
+prints ``str(error)`` on one line) can tell what to fix without reading a traceback.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+class DampathError(Exception):
+    """Base class of every error dampath raises on purpose."""
+
+
+class InputError(DampathError, ValueError):
+    """A value handed to the library at run time is unusable (shape, NaN, range)."""
+
+
+class ConfigError(DampathError, ValueError):
+    """A configuration or model file is invalid."""
+
+
+class RobotModelError(DampathError, ValueError):
+    """A robot model cannot be used (unsupported joint, unknown frame, ...)."""
+
+
+def as_vector(name: str, value: object, size: int) -> np.ndarray:
+    """Return ``value`` as a finite float vector of shape ``(size,)`` or raise InputError."""
+    try:
+        array = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"{name} must be a numeric array, got {value!r}") from exc
+    if array.shape != (size,):
+        raise InputError(f"{name} must have shape ({size},), got shape {array.shape}")
+    if not np.all(np.isfinite(array)):
+        raise InputError(f"{name} must be finite, got {np.array2string(array, precision=4)}")
+    return array

@@ -1,0 +1,163 @@
+"""The robot model: Pinocchio kinematics, joint limits and collision shapes of the links.
+
+Conventions (SI throughout):
+
+- ``q`` is a vector of shape ``(n,)`` in the order of Pinocchio's configuration vector, in rad
+  for revolute joints and m for prismatic ones.
+- ``joint_numbers[k]`` is the paper's number of the joint stored at ``q[k]`` (for the KAEROT,
+  arm joints 1..7 and the platform 8; for any other robot 1..n in configuration order). Joint
+  number ``i`` owns the limit constraints of eq. (16): id ``2i-1`` (lower) and ``2i`` (upper).
+- Poses are 4x4 homogeneous matrices of the tool frame in the robot's base (world) frame.
+- Jacobians are ``6 x n``, expressed in the world-aligned frame at the tool origin, rows
+  ``[linear (m/s); angular (rad/s)]`` per unit joint velocity.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import coal
+import numpy as np
+import pinocchio as pin
+
+from dampath.errors import RobotModelError, as_vector
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Joint position limits, arrays of shape ``(n,)`` in configuration order (rad or m)."""
+
+    lower: np.ndarray
+    upper: np.ndarray
+
+    def contains(self, q: np.ndarray, tol: float = 0.0) -> bool:
+        """True when ``lower - tol <= q <= upper + tol`` for every joint."""
+        return bool(np.all(q >= self.lower - tol) and np.all(q <= self.upper + tol))
+
+
+class Robot:
+    """A serial robot with 1-dof joints, a tool frame and collision shapes.
+
+    Build one with :func:`dampath.robots.kaerot` or :meth:`Robot.from_urdf`.
+    """
+
+    def __init__(
+        self,
+        model: pin.Model,
+        geometry: pin.GeometryModel,
+        tool_frame: str,
+        joint_numbers: Sequence[int] | None = None,
+        name: str | None = None,
+    ) -> None:
+        _check_one_dof_joints(model)
+        if not model.existFrame(tool_frame):
+            frames = ", ".join(f.name for f in model.frames)
+            raise RobotModelError(
+                f"tool_frame {tool_frame!r} is not a frame of the model: {frames}"
+            )
+        self.model = model
+        self.data = model.createData()
+        self.geometry = geometry
+        self.name = name or model.name
+        self.tool_frame = tool_frame
+        self.tool_frame_id = model.getFrameId(tool_frame)
+        self.n = model.nq
+        numbers = list(range(1, self.n + 1)) if joint_numbers is None else list(joint_numbers)
+        if sorted(numbers) != list(range(1, self.n + 1)):
+            raise RobotModelError(
+                f"joint_numbers must be a permutation of 1..{self.n}, got {numbers}"
+            )
+        self.joint_numbers = np.array(numbers, dtype=int)
+        self.joint_names = [model.names[j] for j in range(1, model.njoints)]
+        self.is_prismatic = np.array(
+            [model.joints[j].shortname().startswith("JointModelP") for j in range(1, model.njoints)]
+        )
+        self.limits = Limits(model.lowerPositionLimit.copy(), model.upperPositionLimit.copy())
+        if not np.all(self.limits.lower < self.limits.upper):
+            raise RobotModelError(
+                f"every joint needs finite limits with lower < upper, got lower="
+                f"{self.limits.lower}, upper={self.limits.upper}"
+            )
+
+    @classmethod
+    def from_urdf(
+        cls,
+        path: str | Path,
+        tool_frame: str,
+        package_dirs: Sequence[str | Path] = (),
+        joint_numbers: Sequence[int] | None = None,
+        name: str | None = None,
+        cylinders_as_capsules: bool = False,
+    ) -> Robot:
+        """Load a fixed-base robot and its collision geometry from a URDF file.
+
+        ``package_dirs`` are searched for ``package://`` meshes (default: the file's folder).
+        With ``cylinders_as_capsules``, every collision cylinder becomes the capsule of the
+        same radius and axis length, as :func:`dampath.robots.to_urdf` writes capsules.
+        """
+        path = Path(path)
+        if not path.is_file():
+            raise RobotModelError(f"URDF file {str(path)!r} does not exist")
+        dirs = [str(d) for d in package_dirs] or [str(path.parent)]
+        try:
+            model = pin.buildModelFromUrdf(str(path))
+            geometry = pin.buildGeomFromUrdf(model, str(path), pin.COLLISION, package_dirs=dirs)
+        except (RuntimeError, ValueError) as exc:
+            raise RobotModelError(f"cannot load URDF {str(path)!r}: {exc}") from exc
+        if cylinders_as_capsules:
+            for obj in geometry.geometryObjects:
+                if isinstance(obj.geometry, coal.Cylinder):
+                    obj.geometry = coal.Capsule(obj.geometry.radius, 2 * obj.geometry.halfLength)
+        return cls(model, geometry, tool_frame, joint_numbers, name or model.name)
+
+    def check_q(self, q: object) -> np.ndarray:
+        """Return ``q`` as a finite vector of shape ``(n,)`` or raise :class:`InputError`."""
+        return as_vector("q", q, self.n)
+
+    def joint_index(self, number: int) -> int:
+        """Position in ``q`` of the joint with the paper's number ``number`` (1..n)."""
+        matches = np.flatnonzero(self.joint_numbers == number)
+        if matches.size != 1:
+            raise RobotModelError(f"joint number {number} is not in 1..{self.n}")
+        return int(matches[0])
+
+    def frame_pose(self, q: object, frame: str) -> np.ndarray:
+        """4x4 pose of ``frame`` in the base frame at configuration ``q``."""
+        if not self.model.existFrame(frame):
+            raise RobotModelError(f"frame {frame!r} is not a frame of {self.name}")
+        q = self.check_q(q)
+        frame_id = self.model.getFrameId(frame)
+        pin.forwardKinematics(self.model, self.data, q)
+        return pin.updateFramePlacement(self.model, self.data, frame_id).homogeneous
+
+    def fk(self, q: object) -> np.ndarray:
+        """4x4 pose of the tool frame in the base frame at configuration ``q``."""
+        return self.frame_pose(q, self.tool_frame)
+
+    def jacobian(self, q: object) -> np.ndarray:
+        """Tool Jacobian, ``6 x n``, world-aligned at the tool origin, rows [linear; angular]."""
+        q = self.check_q(q)
+        return pin.computeFrameJacobian(
+            self.model, self.data, q, self.tool_frame_id, pin.LOCAL_WORLD_ALIGNED
+        )
+
+    def random_configuration(self, rng: np.random.Generator) -> np.ndarray:
+        """A configuration drawn uniformly inside the joint limits."""
+        return rng.uniform(self.limits.lower, self.limits.upper)
+
+    def neutral(self) -> np.ndarray:
+        """The middle of the joint ranges."""
+        return 0.5 * (self.limits.lower + self.limits.upper)
+
+
+def _check_one_dof_joints(model: pin.Model) -> None:
+    """dampath handles fixed-base chains of 1-dof joints (nq == nv, one coordinate each)."""
+    for j in range(1, model.njoints):
+        joint = model.joints[j]
+        if joint.nq != 1 or joint.nv != 1:
+            raise RobotModelError(
+                f"joint {model.names[j]!r} ({joint.shortname()}) has nq={joint.nq}, "
+                f"nv={joint.nv}: only 1-dof revolute or prismatic joints are supported"
+            )

@@ -1,0 +1,61 @@
+"""Shared fixtures and independent reference computations for the tests."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import dampath
+
+# Table 1 of the paper, typed in again here (mm, deg) so that the reference does not read the
+# library's own copy: (alpha_{i-1}, a_{i-1}, d_i) for arm joints 1..7.
+PAPER_DH = [
+    (0, 0.0, 0.0),
+    (90, 279.5, 0.0),
+    (0, 689.3, 0.0),
+    (0, 482.6, 0.0),
+    (-90, 133.6, 0.0),
+    (-90, 0.0, 375.0),
+    (90, 0.0, 0.0),
+]
+
+
+def rot_x(angle: float) -> np.ndarray:
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([[1, 0, 0, 0], [0, c, -s, 0], [0, s, c, 0], [0, 0, 0, 1.0]])
+
+
+def rot_z(angle: float) -> np.ndarray:
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1.0]])
+
+
+def trans(x: float, y: float, z: float) -> np.ndarray:
+    out = np.eye(4)
+    out[:3, 3] = [x, y, z]
+    return out
+
+
+def dh_frames(q: np.ndarray, platform_axis=(0.0, 0.0, 1.0)) -> list[np.ndarray]:
+    """Poses of frames {0}..{7} in the base frame by a plain product of modified-DH matrices.
+
+    ``q`` is in configuration order [platform (m), theta_1..theta_7 (rad)].
+    """
+    axis = np.asarray(platform_axis, dtype=float)
+    pose = trans(*(q[0] * axis / np.linalg.norm(axis)))
+    frames = [pose]
+    for (alpha_deg, a_mm, d_mm), theta in zip(PAPER_DH, q[1:], strict=True):
+        link = rot_x(np.deg2rad(alpha_deg)) @ trans(a_mm / 1e3, 0, 0)
+        pose = pose @ link @ rot_z(theta) @ trans(0, 0, d_mm / 1e3)
+        frames.append(pose)
+    return frames
+
+
+@pytest.fixture(scope="session")
+def kaerot() -> dampath.Robot:
+    return dampath.kaerot()
+
+
+@pytest.fixture
+def rng() -> np.random.Generator:
+    return np.random.default_rng(20261212)

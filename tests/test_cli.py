@@ -1,0 +1,64 @@
+"""The command line: output of the robot commands and one-line errors with non-zero exit."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+
+import dampath
+from dampath.cli import main
+
+
+def run_cli(capsys, *argv: str) -> tuple[int, str, str]:
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_robot_info_lists_joints_limits_in_both_notations_and_tool(capsys):
+    code, out, _ = run_cli(capsys, "robot", "info", "kaerot")
+    assert code == 0
+    rows = {line.split()[2]: line for line in out.splitlines() if line.strip()[:1].isdigit()}
+    assert set(rows) == {"platform", *[f"joint{i}" for i in range(1, 8)]}
+    assert "-156.68 deg" in rows["joint2"] and "-147.18 deg" in rows["joint2"]
+    assert "500.00 mm" in rows["platform"] and rows["platform"].split()[0] == "8"
+    assert "tool frame 'tool'" in out and "[0.   0.   0.25] m" in out
+
+
+def test_robot_urdf_prints_a_loadable_model(capsys, tmp_path):
+    code, out, _ = run_cli(capsys, "robot", "urdf", "kaerot")
+    assert code == 0
+    path = tmp_path / "k.urdf"
+    path.write_text(out)
+    loaded = dampath.Robot.from_urdf(path, tool_frame="tool")
+    q = dampath.kaerot().neutral()
+    assert np.allclose(loaded.fk(q), dampath.kaerot().fk(q), atol=1e-12)
+
+
+def test_urdf_robot_info_needs_tool_frame_and_reports_one_line(capsys, tmp_path):
+    urdf = tmp_path / "k.urdf"
+    urdf.write_text(dampath.to_urdf(dampath.kaerot()))
+    code, out, err = run_cli(capsys, "robot", "info", str(urdf))
+    assert code == 2 and out == ""
+    assert err.count("\n") == 1 and "needs --tool-frame" in err
+    code, out, _ = run_cli(capsys, "robot", "info", str(urdf), "--tool-frame", "link7")
+    assert code == 0 and "tool frame 'link7'" in out
+
+
+def test_unknown_robot_is_one_line_error(capsys):
+    code, out, err = run_cli(capsys, "robot", "info", "r2d2")
+    assert code == 2 and out == ""
+    assert (
+        err
+        == "dampath: error: robot 'r2d2' is neither a built-in robot (kaerot) nor a .urdf file\n"
+    )
+
+
+def test_console_script_reports_version():
+    script = Path(sys.executable).with_name("dampath")
+    done = subprocess.run([str(script), "--version"], capture_output=True, text=True, check=True)
+    assert done.stdout.strip() == f"dampath {dampath.__version__}"
+    assert dampath.__version__ == "0.1.0"

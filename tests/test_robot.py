@@ -1,0 +1,168 @@
+"""The KAEROT model against an independent modified-DH product, finite differences and URDF."""
+
+from __future__ import annotations
+
+import importlib.metadata
+
+import coal
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import dampath
+from conftest import dh_frames, trans
+from dampath.robots import KAEROT_URDF, KaerotOptions, from_kaerot_notation, to_kaerot_notation
+
+
+def random_qs(robot: dampath.Robot, rng: np.random.Generator, count: int) -> list[np.ndarray]:
+    return [robot.random_configuration(rng) for _ in range(count)]
+
+
+def test_flange_and_tool_match_independent_dh_product(kaerot, rng):
+    for q in random_qs(kaerot, rng, 200):
+        flange = dh_frames(q)[7]
+        assert np.allclose(kaerot.frame_pose(q, "link7"), flange, atol=1e-9, rtol=0)
+        assert np.allclose(kaerot.fk(q), flange @ trans(0, 0, 0.25), atol=1e-9, rtol=0)
+
+
+def test_every_link_frame_matches_dh_product(kaerot, rng):
+    for q in random_qs(kaerot, rng, 20):
+        frames = dh_frames(q)
+        for i in range(1, 8):
+            assert np.allclose(kaerot.frame_pose(q, f"link{i}"), frames[i], atol=1e-9)
+
+
+def test_platform_axis_is_configurable(rng):
+    axis = (1.0, 2.0, -0.5)
+    robot = dampath.kaerot(KaerotOptions(platform_axis=axis))
+    for q in random_qs(robot, rng, 20):
+        assert np.allclose(robot.frame_pose(q, "link7"), dh_frames(q, axis)[7], atol=1e-9)
+
+
+def finite_difference_jacobian(robot: dampath.Robot, q: np.ndarray, h: float = 1e-6) -> np.ndarray:
+    """Central differences of fk: linear rows from the position, angular from dR/dq R^T."""
+    jac = np.zeros((6, robot.n))
+    rot = robot.fk(q)[:3, :3]
+    for k in range(robot.n):
+        step = np.zeros(robot.n)
+        step[k] = h
+        plus, minus = robot.fk(q + step), robot.fk(q - step)
+        jac[:3, k] = (plus[:3, 3] - minus[:3, 3]) / (2 * h)
+        w = (plus[:3, :3] - minus[:3, :3]) / (2 * h) @ rot.T
+        jac[3:, k] = [w[2, 1], w[0, 2], w[1, 0]]
+    return jac
+
+
+def test_jacobian_matches_finite_differences(kaerot, rng):
+    for q in random_qs(kaerot, rng, 50):
+        assert np.allclose(kaerot.jacobian(q), finite_difference_jacobian(kaerot, q), atol=1e-6)
+
+
+def test_limits_follow_table_2_in_si(kaerot):
+    deg = np.deg2rad
+    order = kaerot.joint_numbers
+    assert list(order) == [8, 1, 2, 3, 4, 5, 6, 7]
+    assert kaerot.joint_index(8) == 0 and kaerot.joint_index(4) == 4
+    assert kaerot.limits.lower[kaerot.joint_index(2)] == pytest.approx(deg(-156.68))
+    assert kaerot.limits.upper[kaerot.joint_index(7)] == pytest.approx(deg(180.0))
+    assert kaerot.limits.upper[kaerot.joint_index(8)] == pytest.approx(0.5)
+    assert list(kaerot.is_prismatic) == [True] + [False] * 7
+
+
+def test_kaerot_notation_limits_are_table_2_left_column(kaerot):
+    left = {1: (-135, 135), 2: (-147.18, 122.82), 3: (-167.82, 102.18), 4: (-90, 90)}
+    left |= {5: (-90, 90), 6: (-90, 90), 7: (-90, 90)}
+    low, high = to_kaerot_notation(kaerot.limits.lower), to_kaerot_notation(kaerot.limits.upper)
+    for number, (lo, hi) in left.items():
+        k = kaerot.joint_index(number)
+        assert np.rad2deg(low[k]) == pytest.approx(lo) and np.rad2deg(high[k]) == pytest.approx(hi)
+    q = kaerot.neutral()
+    assert np.allclose(from_kaerot_notation(to_kaerot_notation(q)), q)
+
+
+def test_capsules_join_consecutive_joint_origins(kaerot, rng):
+    q = kaerot.random_configuration(rng)
+    frames = dh_frames(q)
+    data = kaerot.model.createData()
+    gdata = pin.GeometryData(kaerot.geometry)
+    pin.forwardKinematics(kaerot.model, data, q)
+    pin.updateGeometryPlacements(kaerot.model, data, kaerot.geometry, gdata)
+    ends = {f"link{i}": (frames[i][:3, 3], frames[i + 1][:3, 3]) for i in range(1, 6)}
+    ends["link7"] = (frames[7][:3, 3], (frames[7] @ trans(0, 0, 0.25))[:3, 3])
+    for k, obj in enumerate(kaerot.geometry.geometryObjects):
+        if obj.name not in ends:
+            continue
+        assert isinstance(obj.geometry, coal.Capsule)
+        pose = gdata.oMg[k]
+        tips = [pose.act(np.array([0, 0, s * obj.geometry.halfLength])) for s in (-1, 1)]
+        expected = ends[obj.name]
+        assert np.allclose(tips[0], expected[0], atol=1e-12)
+        assert np.allclose(tips[1], expected[1], atol=1e-12)
+    names = [o.name for o in kaerot.geometry.geometryObjects]
+    assert names == ["carriage", *[f"link{i}" for i in range(1, 8)]]
+
+
+def test_urdf_round_trip_gives_same_fk_and_shapes(kaerot, rng, tmp_path):
+    path = tmp_path / "kaerot.urdf"
+    path.write_text(dampath.to_urdf(kaerot))
+    loaded = dampath.Robot.from_urdf(path, tool_frame="tool", cylinders_as_capsules=True)
+    assert loaded.joint_names == kaerot.joint_names
+    assert np.array_equal(loaded.limits.lower, kaerot.limits.lower)
+    assert np.array_equal(loaded.limits.upper, kaerot.limits.upper)
+    for q in random_qs(kaerot, rng, 50):
+        assert np.allclose(loaded.fk(q), kaerot.fk(q), atol=1e-12)
+        assert np.allclose(loaded.jacobian(q), kaerot.jacobian(q), atol=1e-12)
+    for a, b in zip(loaded.geometry.geometryObjects, kaerot.geometry.geometryObjects, strict=True):
+        assert type(a.geometry) is type(b.geometry)
+        assert a.geometry.radius == pytest.approx(b.geometry.radius)
+        assert a.placement.isApprox(b.placement, 1e-12)
+
+
+def test_shipped_urdf_is_generated_from_the_tables(kaerot):
+    assert KAEROT_URDF.read_text() == dampath.to_urdf(kaerot)
+
+
+def panda_urdf() -> tuple[str, str]:
+    files = importlib.metadata.files("example-robot-data") or []
+    urdf = next(f for f in files if str(f).endswith("panda_description/urdf/panda.urdf"))
+    path = str(urdf.locate())
+    return path, path.split("example-robot-data/robots")[0]
+
+
+def test_panda_from_example_robot_data_matches_pinocchio(rng):
+    path, package_dir = panda_urdf()
+    panda = dampath.Robot.from_urdf(path, tool_frame="panda_hand_tcp", package_dirs=[package_dir])
+    reference = pin.buildModelFromUrdf(path)
+    ref_data = reference.createData()
+    frame = reference.getFrameId("panda_hand_tcp")
+    assert panda.n == reference.nq and len(panda.geometry.geometryObjects) > 0
+    for q in random_qs(panda, rng, 50):
+        pin.framesForwardKinematics(reference, ref_data, q)
+        assert np.allclose(panda.fk(q), ref_data.oMf[frame].homogeneous, atol=1e-12)
+        assert np.allclose(panda.jacobian(q), finite_difference_jacobian(panda, q), atol=1e-6)
+
+
+@pytest.mark.parametrize(
+    ("q", "message"),
+    [
+        (np.zeros(7), r"q must have shape \(8,\), got shape \(7,\)"),
+        (np.full(8, np.nan), "q must be finite"),
+        ("eight", "q must be a numeric array"),
+    ],
+)
+def test_bad_configuration_raises_input_error(kaerot, q, message):
+    with pytest.raises(dampath.InputError, match=message):
+        kaerot.fk(q)
+    with pytest.raises(dampath.InputError, match=message):
+        kaerot.jacobian(q)
+
+
+def test_bad_models_raise_clear_errors(tmp_path):
+    with pytest.raises(dampath.RobotModelError, match="platform_axis"):
+        KaerotOptions(platform_axis=(0.0, 0.0, 0.0))
+    with pytest.raises(dampath.RobotModelError, match=r"link_radius.link3 must be > 0"):
+        KaerotOptions(link_radius={"link3": -0.1})
+    with pytest.raises(dampath.RobotModelError, match="does not exist"):
+        dampath.Robot.from_urdf(tmp_path / "missing.urdf", tool_frame="tool")
+    with pytest.raises(dampath.RobotModelError, match="tool_frame 'nope'"):
+        dampath.Robot.from_urdf(KAEROT_URDF, tool_frame="nope")
