@@ -12,10 +12,9 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).parent))
 
-from timing import measure, report  # noqa: E402
-
 import dampath  # noqa: E402
 from dampath.robots.kaerot import dh_table_si  # noqa: E402
+from timing import measure, report  # noqa: E402
 
 COUNT = 20_000
 
