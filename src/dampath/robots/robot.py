@@ -112,6 +112,22 @@ class Robot:
                     obj.geometry = coal.Capsule(obj.geometry.radius, 2 * obj.geometry.halfLength)
         return cls(model, geometry, tool_frame, joint_numbers, name or model.name)
 
+    def placed(self, base_pose: np.ndarray) -> Robot:
+        """A copy of this robot whose base stands at ``base_pose`` (4x4, m) in the world.
+
+        Poses, Jacobians and collision placements of the copy are in the world frame.
+        """
+        base = pin.SE3(np.asarray(base_pose, dtype=float))
+        model = self.model.copy()
+        for j in range(1, model.njoints):
+            if model.parents[j] == 0:
+                model.jointPlacements[j] = base * model.jointPlacements[j]
+        geometry = self.geometry.copy()
+        for obj in geometry.geometryObjects:
+            if obj.parentJoint == 0:
+                obj.placement = base * obj.placement
+        return Robot(model, geometry, self.tool_frame, self.joint_numbers, self.name)
+
     def check_q(self, q: object) -> np.ndarray:
         """Return ``q`` as a finite vector of shape ``(n,)`` or raise :class:`InputError`."""
         return as_vector("q", q, self.n)

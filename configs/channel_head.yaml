@@ -1,0 +1,42 @@
+# The primary side of a PWR steam generator: one plenum of the hemispherical channel head.
+# SI units: metres and radians. World frame: origin at the bowl centre on the lower face of the
+# tube sheet, z up, x into the working plenum (the divider plate lies in the y-z plane).
+# Sources: shared/PAPER-NOTES.md. "estimate" marks a value not documented for a given plant.
+
+bowl:
+  inner_radius: 1.65        # estimate (1.6 to 1.7 m)
+  wall_thickness: 0.10      # thickness of the modelled wall panels, not of the real shell
+
+tube_sheet:
+  thickness: 0.55           # 0.53 to 0.56 m
+
+divider_plate:
+  thickness: 0.05           # estimate
+
+manway:
+  bore_diameter: 0.406      # 16 in, documented for CE-type and usual for Westinghouse
+  length: 0.40              # estimate (0.3 to 0.5 m)
+  azimuth: -0.698           # -40 deg about z from +x; estimate
+  elevation: -0.436         # -25 deg below the tube sheet; estimate (axis through the centre)
+  wall_thickness: 0.30      # modelled ring of wall around the bore
+
+nozzle:
+  bore_diameter: 0.737      # 29 in, Westinghouse hot leg
+  length: 0.60              # estimate
+  azimuth: 0.349            # 20 deg; estimate
+  elevation: -0.960         # -55 deg; estimate
+  wall_thickness: 0.30
+  ring:                     # the nozzle-dam seating ring inside the bore; estimates
+    depth: 0.15             # from the bowl surface, along the bore
+    width: 0.04             # radial, inwards from the bore wall
+    thickness: 0.03         # axial
+
+robot:
+  base_offset: 0.65         # robot base on the manway axis, 0.65 m outside its outer end
+  base_roll: 0.0            # rad, about the manway axis
+  # home configuration, Pinocchio order: [platform (m), joints 1..7 (rad)]
+  home: [0.0, 0.0, -1.5708, 0.0, 0.0, -1.5708, -1.5708, 1.5708]
+
+payload: dam_segment.yaml   # the carried nozzle-dam segment, held at the tool frame
+
+facet_tolerance: 0.003      # m: the panels of concave surfaces stand off them by at most this
