@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 import dampath
+
+CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 
 # Table 1 of the paper, typed in again here (mm, deg) so that the reference does not read the
 # library's own copy: (alpha_{i-1}, a_{i-1}, d_i) for arm joints 1..7.
@@ -59,3 +63,44 @@ def kaerot() -> dampath.Robot:
 @pytest.fixture
 def rng() -> np.random.Generator:
     return np.random.default_rng(20261212)
+
+
+@pytest.fixture(scope="session")
+def scene():
+    from dampath.scene import Scene
+
+    return Scene.from_yaml(CONFIGS / "channel_head.yaml")
+
+
+@pytest.fixture(scope="session")
+def engine(scene, kaerot):
+    from dampath.distances import DistanceEngine
+
+    return DistanceEngine(kaerot.placed(scene.base_pose), scene)
+
+
+def probe_robot(position: np.ndarray, radius: float) -> dampath.Robot:
+    """A one-joint 'robot' holding a sphere of ``radius`` (m) at ``position`` (world, m).
+
+    Its single prismatic joint moves along world x within +-1 mm around the position.
+    """
+    import coal
+    import pinocchio as pin
+
+    model = pin.Model()
+    joint = model.addJoint(
+        0,
+        pin.JointModelPX(),
+        pin.SE3(np.eye(3), np.asarray(position, dtype=float)),
+        "probe",
+        np.ones(1),
+        np.ones(1),
+        np.array([-1e-3]),
+        np.array([1e-3]),
+    )
+    model.addFrame(pin.Frame("tip", joint, 0, pin.SE3.Identity(), pin.FrameType.OP_FRAME))
+    geometry = pin.GeometryModel()
+    geometry.addGeometryObject(
+        pin.GeometryObject("probe", joint, 0, pin.SE3.Identity(), coal.Sphere(radius))
+    )
+    return dampath.Robot(model, geometry, "tip", name="probe")

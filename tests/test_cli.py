@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 import dampath
+from conftest import CONFIGS
 from dampath.cli import main
 
 
@@ -62,3 +63,34 @@ def test_console_script_reports_version():
     done = subprocess.run([str(script), "--version"], capture_output=True, text=True, check=True)
     assert done.stdout.strip() == f"dampath {dampath.__version__}"
     assert dampath.__version__ == "0.1.0"
+
+
+def test_scene_check_prints_parts_and_home_clearance(capsys):
+    code, out, _ = run_cli(capsys, "scene", "check", str(CONFIGS / "channel_head.yaml"))
+    assert code == 0
+    for part in ("bowl", "tube_sheet", "divider_plate", "manway", "nozzle", "nozzle_ring"):
+        assert part in out
+    assert "home pose free of collision: nearest pair" in out
+
+
+def test_scene_check_invalid_file_is_one_line_and_non_zero(capsys, tmp_path):
+    bad = tmp_path / "bad.yaml"
+    (tmp_path / "dam_segment.yaml").write_text((CONFIGS / "dam_segment.yaml").read_text())
+    bad.write_text(
+        (CONFIGS / "channel_head.yaml")
+        .read_text()
+        .replace("inner_radius: 1.65", "inner_radius: -1")
+    )
+    code, out, err = run_cli(capsys, "scene", "check", str(bad))
+    assert code == 2 and out == "" and err.count("\n") == 1
+    assert "bowl.inner_radius" in err and "-1" in err
+
+
+def test_scene_check_home_in_collision_exits_one(capsys, tmp_path):
+    text = (CONFIGS / "channel_head.yaml").read_text()
+    text = text.replace("base_offset: 0.65", "base_offset: 0.0")
+    text = text.replace("home: [0.0, 0.0,", "home: [0.5, 0.0,")
+    (tmp_path / "scene.yaml").write_text(text)
+    (tmp_path / "dam_segment.yaml").write_text((CONFIGS / "dam_segment.yaml").read_text())
+    code, out, _ = run_cli(capsys, "scene", "check", str(tmp_path / "scene.yaml"))
+    assert code == 1 and "home pose IN COLLISION" in out

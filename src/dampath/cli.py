@@ -12,8 +12,10 @@ from collections.abc import Sequence
 import numpy as np
 
 import dampath
+from dampath.distances import DistanceEngine
 from dampath.errors import DampathError, RobotModelError
 from dampath.robots import Robot, kaerot, to_kaerot_notation, to_urdf
+from dampath.scene import Scene
 
 BUILTIN_ROBOTS = {"kaerot": kaerot}
 
@@ -67,6 +69,31 @@ def robot_info(robot: Robot) -> str:
     return "\n".join(lines)
 
 
+def scene_check(path: str, robot_spec: str) -> tuple[str, bool]:
+    """A report of a scene file: its parts and the home pose's clearances; and whether the
+    home pose is free of collision."""
+    scene = Scene.from_yaml(path)
+    robot = load_robot(robot_spec, None).placed(scene.base_pose)
+    engine = DistanceEngine(robot, scene, exact_within=np.inf)
+    home = scene.home(robot.n)
+    report = engine.compute(home)
+    lines = [f"scene {path}: {len(scene.parts)} parts", f"  {'part':<14} {'convex solids':>13}"]
+    lines += [f"  {part.name:<14} {len(part.solids):>13}" for part in scene.parts]
+    base = np.array2string(scene.base_pose[:3, 3], precision=3, suppress_small=True)
+    size = " x ".join(f"{v:.3f}" for v in scene.payload.size)
+    lines += [
+        f"robot {robot.name} base at {base} m (world); payload {scene.payload.name} {size} m",
+        f"home pose clearance (m), {len(engine.names)} monitored pairs:",
+    ]
+    for part, (pair, distance) in report.per_part(p.name for p in scene.parts).items():
+        lines.append(f"  {part:<14} {distance:9.4f}  ({pair})")
+    pair, distance = report.minimum()
+    free = distance > 0.0
+    verdict = "free of collision" if free else "IN COLLISION"
+    lines.append(f"home pose {verdict}: nearest pair {pair} at {distance:.4f} m")
+    return "\n".join(lines), free
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="dampath", description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=f"dampath {dampath.__version__}")
@@ -77,25 +104,35 @@ def build_parser() -> argparse.ArgumentParser:
         sub = robot_commands.add_parser(name, help=text)
         sub.add_argument("robot", help="kaerot, or a path to a .urdf file")
         sub.add_argument("--tool-frame", help="tool frame name (URDF robots)")
+    scene = commands.add_parser("scene", help="inspect a scene file")
+    scene_commands = scene.add_subparsers(dest="scene_command", required=True)
+    check = scene_commands.add_parser("check", help="validate; print parts and home clearance")
+    check.add_argument("path", help="scene YAML file, e.g. configs/channel_head.yaml")
+    check.add_argument("--robot", default="kaerot", help="built-in robot (default: kaerot)")
     return parser
 
 
-def run(args: argparse.Namespace) -> str:
-    """Execute the parsed command and return what it prints."""
+def run(args: argparse.Namespace) -> tuple[str, int]:
+    """Execute the parsed command; return what it prints and the exit code."""
     if args.command == "robot":
         robot = load_robot(args.robot, args.tool_frame)
-        return robot_info(robot) if args.robot_command == "info" else to_urdf(robot).rstrip()
+        text = robot_info(robot) if args.robot_command == "info" else to_urdf(robot).rstrip()
+        return text, 0
+    if args.command == "scene":
+        text, free = scene_check(args.path, args.robot)
+        return text, 0 if free else 1
     raise AssertionError(f"unhandled command {args.command}")  # argparse rejects others
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        print(run(args))
+        text, code = run(args)
     except DampathError as exc:
         print(f"dampath: error: {exc}", file=sys.stderr)
         return 2
-    return 0
+    print(text)
+    return code
 
 
 if __name__ == "__main__":

@@ -27,6 +27,7 @@ call (``pinocchio.computeDistances`` over the active pairs).
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 import coal
@@ -48,6 +49,8 @@ class DistanceReport:
     from the body towards the other side. ``near`` (k,) indexes the pairs closer than the
     detection distance, and ``rows`` (k, n) holds their dd/dq in the same order.
     ``exact`` (P,) is False for far pairs measured to one solid only (an upper bound).
+    ``source`` (P,) is the index of the collision pair (in ``engine.geometry``) that gave
+    each distance: the nearest solid, for diagnostics.
     """
 
     names: tuple[str, ...]
@@ -58,11 +61,24 @@ class DistanceReport:
     near: np.ndarray
     rows: np.ndarray
     exact: np.ndarray
+    source: np.ndarray
 
     def minimum(self) -> tuple[str, float]:
         """The closest pair's name and its distance (m)."""
         k = int(np.argmin(self.distance))
         return self.names[k], float(self.distance[k])
+
+    def per_part(self, parts: Iterable[str]) -> dict[str, tuple[str, float]]:
+        """For each scene part, and ``"robot"`` for payload-to-link pairs, the closest
+        monitored pair and its distance (m)."""
+        known = set(parts)
+        best: dict[str, tuple[str, float]] = {}
+        for name, distance in zip(self.names, self.distance, strict=True):
+            other = name.split("/", 1)[1]
+            key = other if other in known else "robot"
+            if key not in best or distance < best[key][1]:
+                best[key] = (name, float(distance))
+        return best
 
 
 @dataclass(frozen=True)
@@ -219,6 +235,7 @@ class DistanceEngine:
         # collision pairs of a monitored pair are contiguous: per-pair minima by reduceat
         assert np.all(np.diff(self.pairs.group) >= 0)
         self._group_starts = np.searchsorted(self.pairs.group, np.arange(len(self.names)))
+        self._self_groups = self.pairs.is_self[self._group_starts]  # measured exactly always
         self._active = np.zeros(len(self.pairs.group), dtype=bool)
         for k in range(len(self.pairs.group)):
             self.geometry_data.deactivateCollisionPair(k)
@@ -284,7 +301,15 @@ class DistanceEngine:
                 k = best[g]
                 rows[i] = normal[g] @ self._relative_jacobian(k, point_body[g], point_other[g])
         return DistanceReport(
-            self.names, distance, point_body, point_other, normal, near, rows, self._exact.copy()
+            self.names,
+            distance,
+            point_body,
+            point_other,
+            normal,
+            near,
+            rows,
+            self._exact.copy(),
+            best,
         )
 
     def _relative_jacobian(self, pair: int, p_body: np.ndarray, p_other: np.ndarray) -> np.ndarray:
@@ -326,7 +351,7 @@ class DistanceEngine:
         upper = np.where(np.isnan(inner), far + outer, np.maximum(d_seg - inner, 0.0))
         best_upper = np.minimum.reduceat(upper, self._group_starts)[pairs.group]
         best_lower = np.minimum.reduceat(lower, self._group_starts)
-        self._exact = best_lower <= self.exact_within
+        self._exact = (best_lower <= self.exact_within) | self._self_groups
         exact = self._exact[pairs.group] & (lower <= best_upper + 1e-12)
         return pairs.is_self | exact | (lower <= best_lower[pairs.group])
 

@@ -26,6 +26,12 @@ import pydantic
 from dampath.config import Model, read_yaml, validate
 from dampath.errors import ConfigError
 
+#: Panels reach this many times their step past their start (bowl cells: on both sides), so
+#: that neighbours overlap and the tiling has no cracks.
+OVERLAP = 1.05
+#: Angular size of a bowl cell relative to its lat-long step (enlarged on both sides).
+CELL_SPAN = 2 * OVERLAP - 1
+
 Length = Annotated[float, pydantic.Field(gt=0.0, allow_inf_nan=False)]
 Angle = Annotated[float, pydantic.Field(allow_inf_nan=False)]
 Elevation = Annotated[float, pydantic.Field(gt=-math.pi / 2, lt=0.0, allow_inf_nan=False)]
@@ -136,7 +142,7 @@ def check_bore(config: SceneConfig, name: str) -> None:
             f"{name}: bore_diameter {bore.bore_diameter} m with wall_thickness "
             f"{bore.wall_thickness} m does not fit a bowl of inner_radius {radius} m"
         )
-    cell = 1.1 * bowl_cell_step(config) / math.sqrt(2.0)
+    cell = CELL_SPAN * bowl_cell_step(config) / math.sqrt(2.0)
     need = radius * math.sin(cone_angle(config, r) + 2.0 * cell) - r
     if bore.wall_thickness < need:
         raise ValueError(
@@ -221,6 +227,15 @@ class Scene:
         if isinstance(data.get("payload"), str):
             data["payload"] = read_yaml(path.parent / data["payload"])
         return cls(validate(SceneConfig, data, str(path)))
+
+    def home(self, n: int) -> np.ndarray:
+        """The configured home configuration for a robot of ``n`` joints (m, rad)."""
+        home = np.array(self.config.robot.home, dtype=float)
+        if home.shape != (n,) or not np.all(np.isfinite(home)):
+            raise ConfigError(
+                f"field 'robot.home' must hold {n} finite joint values, got {list(home)}"
+            )
+        return home
 
     def part(self, name: str) -> Part:
         for part in self.parts:
@@ -309,8 +324,10 @@ def cone_angle(config: SceneConfig, rho: float) -> float:
 
 def bowl_cell_step(config: SceneConfig) -> float:
     """Lat-long step (rad) of the bowl cells; a cell's angular half-diagonal is
-    ``1.1 * step / sqrt(2)`` (10 % enlargement), whose chord depth meets the tolerance."""
-    return facet_step(config.bowl.inner_radius, config.facet_tolerance) / (1.1 * math.sqrt(2.0))
+    ``CELL_SPAN * step / sqrt(2)``, whose chord depth meets the tolerance."""
+    return facet_step(config.bowl.inner_radius, config.facet_tolerance) / (
+        CELL_SPAN * math.sqrt(2.0)
+    )
 
 
 def bore_outer_end(config: SceneConfig, bore: BoreConfig) -> float:
@@ -322,7 +339,7 @@ def bore_outer_end(config: SceneConfig, bore: BoreConfig) -> float:
 def bowl_panels(config: SceneConfig) -> tuple[Solid, ...]:
     """Panels tiling the working half (x >= 0) of the bowl, with holes for the two bores.
 
-    Tiles are lat-long cells enlarged by 10 % so that neighbours overlap; a cell's chord
+    Tiles are lat-long cells enlarged by ``CELL_SPAN`` so that neighbours overlap; a cell's chord
     depth is ``R (1 - cos(a))`` with ``a`` its angular half-diagonal, kept below the
     tolerance. Cells that reach into a bore's opening are left out; the bore's wall panels
     cover the ring they leave (the configuration check makes the wall wide enough).
@@ -351,8 +368,8 @@ def bowl_panels(config: SceneConfig) -> tuple[Solid, ...]:
 
 
 def _enlarged_cell(el0: float, el1: float, az0: float, az1: float) -> np.ndarray:
-    """Unit directions of a lat-long cell's corners, enlarged by 10 % (pole cells: 3)."""
-    d_el, d_az = 0.05 * (el1 - el0), 0.05 * (az1 - az0)
+    """Unit directions of a lat-long cell's corners, enlarged by ``CELL_SPAN`` (pole cells: 3)."""
+    d_el, d_az = (OVERLAP - 1) * (el1 - el0), (OVERLAP - 1) * (az1 - az0)
     lo, hi = max(-math.pi / 2, el0 - d_el), min(0.0, el1 + d_el)
     a0, a1 = az0 - d_az, az1 + d_az
     if lo <= -math.pi / 2 + 1e-12:
@@ -379,14 +396,16 @@ def bore_panels(
     """
     frame = bore_frame(bore)
     radius = config.bowl.inner_radius
-    sectors = math.ceil(2 * math.pi / facet_step(rho[0], config.facet_tolerance))
-    layers = math.ceil((rho[1] - rho[0]) / math.sqrt(8.0 * radius * config.facet_tolerance))
+    sectors = math.ceil(OVERLAP * 2 * math.pi / facet_step(rho[0], config.facet_tolerance))
+    layers = math.ceil(
+        OVERLAP * (rho[1] - rho[0]) / math.sqrt(8.0 * radius * config.facet_tolerance)
+    )
     solids = []
     for layer in range(layers):
         r0 = rho[0] + (rho[1] - rho[0]) * layer / layers
-        r1 = min(rho[1], rho[0] + (rho[1] - rho[0]) * (layer + 1.05) / layers)
+        r1 = min(rho[1], rho[0] + (rho[1] - rho[0]) * (layer + OVERLAP) / layers)
         for k in range(sectors):
-            phis = (2 * math.pi * k / sectors, 2 * math.pi * (k + 1.05) / sectors)
+            phis = (2 * math.pi * k / sectors, 2 * math.pi * (k + OVERLAP) / sectors)
             ends = []
             for s_offset in s_range:
                 ring = []

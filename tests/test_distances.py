@@ -1,0 +1,129 @@
+"""The distance engine: rows against finite differences, coal against python-fcl, and the
+soundness of the pairs filtered when the engine is built."""
+
+from __future__ import annotations
+
+import coal
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import dampath
+from dampath.distances import DistanceEngine, convex_shape
+from dampath.fcl_check import FclDistances
+
+
+def configurations(robot: dampath.Robot, count: int, seed: int) -> list[np.ndarray]:
+    rng = np.random.default_rng(seed)
+    return [robot.random_configuration(rng) for _ in range(count)]
+
+
+def test_rows_match_central_differences(engine):
+    robot, h = engine.robot, 1e-5
+    checked = self_checked = 0
+    for q in configurations(robot, 150, seed=11):
+        report = engine.compute(q)
+        for i, g in enumerate(report.near):
+            if report.distance[g] <= 1e-3:
+                continue
+            fd = np.zeros(robot.n)
+            smooth = True
+            for k in range(robot.n):
+                step = np.zeros(robot.n)
+                step[k] = h
+                plus, minus = engine.compute(q + step), engine.compute(q - step)
+                same = plus.source[g] == minus.source[g] == report.source[g]
+                smooth &= bool(same)
+                fd[k] = (plus.distance[g] - minus.distance[g]) / (2 * h)
+            if not smooth:  # the nearest solid changed: a kink, not a derivative
+                continue
+            assert np.allclose(report.rows[i], fd, atol=1e-6), report.names[g]
+            checked += 1
+            self_checked += engine.pairs.is_self[report.source[g]]
+    assert checked >= 10 and self_checked >= 1
+
+
+def test_coal_agrees_with_python_fcl(scene, kaerot):
+    engine = DistanceEngine(kaerot.placed(scene.base_pose), scene, exact_within=np.inf)
+    check = FclDistances(engine)
+    separated = 0
+    for q in configurations(engine.robot, 8, seed=5):
+        report = engine.compute(q)
+        fcl_distance, fcl_overlap = check.compute(q)
+        apart = report.distance > 0
+        assert np.array_equal(~apart, fcl_overlap)
+        assert np.allclose(report.distance[apart], fcl_distance[apart], atol=1e-6, rtol=0)
+        separated += int(apart.sum())
+    assert separated > 100
+
+
+def test_broad_phase_flags_far_pairs_as_upper_bounds(scene, kaerot):
+    exact = DistanceEngine(kaerot.placed(scene.base_pose), scene, exact_within=np.inf)
+    fast = DistanceEngine(kaerot.placed(scene.base_pose), scene, exact_within=0.3)
+    for q in configurations(exact.robot, 10, seed=3):
+        truth, report = exact.compute(q), fast.compute(q)
+        assert np.all(report.exact[truth.distance <= 0.3])  # near pairs are always exact
+        assert not report.exact.all()  # and this pose has far ones
+        assert np.allclose(report.distance[report.exact], truth.distance[report.exact], atol=1e-9)
+        assert np.all(report.distance >= truth.distance - 1e-9)  # far ones: upper bounds
+        assert np.all(truth.distance[~report.exact] > 0.3)
+
+
+def test_filtered_pairs_never_come_within_detection_distance(engine):
+    """Every (body, solid) the engine did not pair stays beyond the detection distance."""
+    paired = set(zip(engine.pairs.body.tolist(), engine.pairs.other.tolist(), strict=True))
+    bodies = engine.body_objects()
+    skipped = [
+        (b, engine.n_bodies + s)
+        for b in range(len(bodies))
+        for s in range(len(engine.solids))
+        if (b, engine.n_bodies + s) not in paired
+    ]
+    assert len(skipped) > 100
+    shapes = {o: convex_shape(engine.solids[o - engine.n_bodies]) for _, o in skipped}
+    robot = engine.robot
+    gdata = pin.GeometryData(engine.geometry)
+    request, identity = coal.DistanceRequest(), coal.Transform3s()
+    extremes = [robot.limits.lower, robot.limits.upper]
+    for q in configurations(robot, 20, seed=9) + extremes:
+        pin.updateGeometryPlacements(robot.model, robot.data, engine.geometry, gdata, q)
+        for b, o in skipped:
+            pose = gdata.oMg[b]
+            placed = coal.Transform3s(pose.rotation, pose.translation)
+            result = coal.DistanceResult()
+            distance = coal.distance(
+                bodies[b].geometry, placed, shapes[o], identity, request, result
+            )
+            assert distance > engine.detection_distance
+
+
+def test_adjacent_payload_pairs_are_filtered(engine):
+    names = set(engine.names)
+    assert "dam_segment/link7" not in names and "dam_segment/link6" not in names
+    assert {"dam_segment/link5", "dam_segment/link2", "dam_segment/carriage"} <= names
+    assert "carriage/bowl" not in names  # the carriage cannot reach the bowl
+    assert {"link7/bowl", "dam_segment/manway", "link3/nozzle_ring"} <= names
+
+
+def test_report_shapes_and_near_rows(engine):
+    q = engine.robot.random_configuration(np.random.default_rng(1))
+    report = engine.compute(q)
+    count = len(engine.names)
+    assert report.distance.shape == (count,) and report.normal.shape == (count, 3)
+    assert np.allclose(np.linalg.norm(report.normal, axis=1), 1.0)
+    assert np.array_equal(report.near, np.flatnonzero(report.distance < 0.1))
+    assert report.rows.shape == (report.near.size, engine.robot.n)
+    witness_gap = np.linalg.norm(report.point_other - report.point_body, axis=1)
+    apart = report.distance > 0
+    assert np.allclose(witness_gap[apart], report.distance[apart], atol=1e-8)
+
+
+def test_bad_arguments_raise_input_error(engine, scene, kaerot):
+    with pytest.raises(dampath.InputError, match=r"q must have shape \(8,\)"):
+        engine.compute(np.zeros(3))
+    with pytest.raises(dampath.InputError, match="q must be finite"):
+        engine.compute(np.full(8, np.inf))
+    with pytest.raises(dampath.InputError, match="detection_distance must be > 0 m, got 0.0"):
+        DistanceEngine(kaerot, scene, detection_distance=0.0)
+    with pytest.raises(dampath.InputError, match="exact_within must be >= detection_distance"):
+        DistanceEngine(kaerot, scene, detection_distance=0.2, exact_within=0.1)
