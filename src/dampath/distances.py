@@ -166,14 +166,84 @@ def reach_balls(robot: Robot, geometry: pin.GeometryModel) -> tuple[np.ndarray, 
 
 @dataclass(frozen=True)
 class PairTable:
-    """The candidate (body, solid-or-body) pairs of a geometry model, grouped into
-    monitored pairs. Arrays have one entry per collision pair of ``geometry``."""
+    """The collision pairs of an engine's geometry model, grouped into monitored pairs.
+
+    Arrays have one entry per collision pair (C,): scene pairs first, then the payload's
+    pairs with links (``is_self``). Pairs of one monitored pair are contiguous.
+    """
 
     names: tuple[str, ...]  # monitored pair names, (P,)
     group: np.ndarray  # monitored pair of each collision pair, (C,)
     body: np.ndarray  # geometry index of the robot body (the pair's first), (C,)
     other: np.ndarray  # geometry index of the other side (scene solid or robot body), (C,)
     is_self: np.ndarray  # both sides are robot bodies, (C,)
+
+
+class BroadPhase:
+    """Per call, the scene pairs that may hold their monitored pair's minimum distance.
+
+    For a body with core segment [a, b] and a solid with centre c and radius r_s, with
+    d_seg the distance from c to the segment: every point of the pair is at least
+    ``lower = d_seg - outer - r_s`` apart, and the pair is at most
+    ``upper = max(d_seg - inner, 0)`` apart (c lies inside the solid, the inner ball around
+    the segment inside the body). A solid whose ``lower`` exceeds the best ``upper`` of its
+    monitored pair cannot be the nearest. A monitored pair whose best ``lower`` is beyond
+    ``exact_within`` keeps only the solid of smallest ``lower``.
+    """
+
+    def __init__(
+        self,
+        bodies: list[pin.GeometryObject],
+        solids: list[Solid],
+        pairs: PairTable,
+        exact_within: float,
+    ) -> None:
+        scene = ~pairs.is_self
+        self.count = int(scene.sum())  # scene pairs come first
+        identity = pin.SE3.Identity()
+        bounds = [body_bounds(o.geometry, identity) for o in bodies]
+        self.body = pairs.body[: self.count]
+        self.ends = np.array([b.ends for b in bounds])  # (B, 2, 3), geometry frames
+        self.outer = np.array([b.outer for b in bounds])[self.body]
+        self.inner = np.array([np.nan if b.inner is None else b.inner for b in bounds])[self.body]
+        solid = pairs.other[: self.count] - len(bodies)
+        self.centres = np.array([s.centre for s in solids])[solid].T.copy()  # (3, count)
+        self.radii = np.array([s.radius for s in solids])[solid]
+        group = pairs.group[: self.count]
+        self.starts = np.flatnonzero(np.diff(group, prepend=-1))  # first pair of each group
+        self.groups = group[self.starts]
+        self.index = np.cumsum(np.diff(group, prepend=-1) != 0) - 1  # group order per pair
+        self.exact_within = exact_within
+
+    def select(self, placements: list[pin.SE3]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Mask (count,) of scene pairs to measure, the monitored pairs they belong to
+        (per group start), and whether each of those will be exact.
+
+        Arithmetic runs on 1-D coordinate arrays: gathers and row reductions of (k, 3)
+        arrays cost several times more in numpy.
+        """
+        rot = np.array([m.rotation for m in placements])
+        trans = np.array([m.translation for m in placements])
+        ends = np.einsum("bij,bkj->kib", rot, self.ends) + trans.T[None]  # (2, 3, B)
+        a = [ends[0, i].take(self.body) - self.centres[i] for i in range(3)]  # centre to a
+        axis = [ends[1, i].take(self.body) - ends[0, i].take(self.body) for i in range(3)]
+        along = -(a[0] * axis[0] + a[1] * axis[1] + a[2] * axis[2])
+        length2 = axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]
+        t = np.minimum(np.maximum(along / np.maximum(length2, 1e-300), 0.0), 1.0)
+        d_seg = np.sqrt(sum((a[i] + t * axis[i]) ** 2 for i in range(3)))
+        lower = d_seg - self.outer - self.radii
+        far = np.sqrt(
+            np.maximum(
+                sum(a[i] ** 2 for i in range(3)), sum((a[i] + axis[i]) ** 2 for i in range(3))
+            )
+        )
+        upper = np.where(np.isnan(self.inner), far + self.outer, np.maximum(d_seg - self.inner, 0))
+        best_lower = np.minimum.reduceat(lower, self.starts)
+        best_upper = np.minimum.reduceat(upper, self.starts)
+        exact = best_lower <= self.exact_within
+        index = self.index
+        keep = exact[index] & (lower <= best_upper[index] + 1e-12)
+        return keep | (lower <= best_lower[index]), self.groups, exact
 
 
 class DistanceEngine:
@@ -204,73 +274,55 @@ class DistanceEngine:
         self.robot = robot
         self.scene = scene
         self.detection_distance = float(detection_distance)
-        self.exact_within = float(exact_within)
         self.geometry = robot.geometry.copy()
-        self.n_bodies = self.geometry.ngeoms
         if with_payload:
             self.geometry.addGeometryObject(payload_object(robot, scene.payload))
-            self.n_bodies += 1
-        self.solids: list[Solid] = []
-        self.solid_part: list[str] = []
-        for part in scene.parts:
-            for k, solid in enumerate(part.solids):
-                self.geometry.addGeometryObject(
-                    pin.GeometryObject(
-                        f"{part.name}.{k}", 0, 0, pin.SE3.Identity(), convex_shape(solid)
-                    )
-                )
-                self.solids.append(solid)
-                self.solid_part.append(part.name)
-        self.pairs = self._build_pairs()
+        self.n_bodies = self.geometry.ngeoms
+        self.solids = [solid for part in scene.parts for solid in part.solids]
+        self.solid_part = [part.name for part in scene.parts for _ in part.solids]
+        for k, solid in enumerate(self.solids):
+            name = f"{self.solid_part[k]}.{k}"
+            self.geometry.addGeometryObject(
+                pin.GeometryObject(name, 0, 0, pin.SE3.Identity(), convex_shape(solid))
+            )
+        self.pairs = self._build_pairs(has_payload=with_payload)
         self.geometry_data = pin.GeometryData(self.geometry)
         for request in self.geometry_data.distanceRequests:
             request.gjk_tolerance = GJK_TOLERANCE
-        identity = pin.SE3.Identity()
-        bounds = [body_bounds(o.geometry, identity) for o in self.body_objects()]
-        self._ends = np.array([b.ends for b in bounds])  # (B, 2, 3) in geometry frames
-        self._outer = np.array([b.outer for b in bounds])
-        self._inner = np.array([np.nan if b.inner is None else b.inner for b in bounds])
-        self._centres = np.array([s.centre for s in self.solids])[self._scene_solid_index()]
-        self._radii = np.array([s.radius for s in self.solids])[self._scene_solid_index()]
-        # collision pairs of a monitored pair are contiguous: per-pair minima by reduceat
-        assert np.all(np.diff(self.pairs.group) >= 0)
-        self._group_starts = np.searchsorted(self.pairs.group, np.arange(len(self.names)))
-        self._self_groups = self.pairs.is_self[self._group_starts]  # measured exactly always
-        self._active = np.zeros(len(self.pairs.group), dtype=bool)
-        for k in range(len(self.pairs.group)):
-            self.geometry_data.deactivateCollisionPair(k)
+        self.broad_phase = BroadPhase(self.body_objects(), self.solids, self.pairs, exact_within)
+        self._active = self.pairs.is_self.copy()  # payload-to-link pairs: always measured
+        for k in np.flatnonzero(~self._active):
+            self.geometry_data.deactivateCollisionPair(int(k))
 
     @property
     def names(self) -> tuple[str, ...]:
         return self.pairs.names
 
     def body_objects(self) -> list[pin.GeometryObject]:
+        """The robot's geometry objects, links then payload (geometry indices 0..B-1)."""
         return [self.geometry.geometryObjects[i] for i in range(self.n_bodies)]
 
-    def _scene_solid_index(self) -> np.ndarray:
-        """For every collision pair, the index of its scene solid (0 for self pairs)."""
-        return np.where(self.pairs.is_self, 0, self.pairs.other - self.n_bodies)
-
-    def _build_pairs(self) -> PairTable:
+    def _build_pairs(self, has_payload: bool) -> PairTable:
+        """Pairs every body with the solids in its reach and the payload with non-adjacent
+        links (see the module docstring)."""
         objects = self.body_objects()
         centres, reach = reach_balls(self.robot, self.geometry)
-        payload = objects[-1] if self.n_bodies > self.robot.geometry.ngeoms else None
+        solid_centres = np.array([s.centre for s in self.solids])
+        solid_radii = np.array([s.radius for s in self.solids])
         names: dict[str, int] = {}
         rows: list[tuple[int, int, int, bool]] = []
 
         def add(body: int, other: int, name: str, is_self: bool) -> None:
-            group = names.setdefault(name, len(names))
             self.geometry.addCollisionPair(pin.CollisionPair(body, other))
-            rows.append((group, body, other, is_self))
+            rows.append((names.setdefault(name, len(names)), body, other, is_self))
 
         for b, obj in enumerate(objects):
-            for s, solid in enumerate(self.solids):
-                gap = np.linalg.norm(solid.centre - centres[b]) - reach[b] - solid.radius
-                if gap <= self.detection_distance:
-                    add(b, self.n_bodies + s, f"{obj.name}/{self.solid_part[s]}", False)
-        if payload is not None:
-            holder = payload.parentJoint
-            adjacent = {holder, self.robot.model.parents[holder]}
+            gaps = np.linalg.norm(solid_centres - centres[b], axis=1) - reach[b] - solid_radii
+            for s in np.flatnonzero(gaps <= self.detection_distance):
+                add(b, self.n_bodies + int(s), f"{obj.name}/{self.solid_part[s]}", False)
+        if has_payload:
+            payload = objects[-1]
+            adjacent = {payload.parentJoint, self.robot.model.parents[payload.parentJoint]}
             for b, obj in enumerate(objects[:-1]):
                 if obj.parentJoint not in adjacent:
                     add(self.n_bodies - 1, b, f"{payload.name}/{obj.name}", True)
@@ -285,7 +337,11 @@ class DistanceEngine:
         model, data, gdata = self.robot.model, self.robot.data, self.geometry_data
         pin.forwardKinematics(model, data, q)
         pin.updateGeometryPlacements(model, data, self.geometry, gdata)
-        self._activate(self._candidates())
+        placements = [gdata.oMg[b] for b in range(self.n_bodies)]
+        scene_mask, groups, group_exact = self.broad_phase.select(placements)
+        wanted = self.pairs.is_self.copy()
+        wanted[: scene_mask.size] = scene_mask
+        self._activate(wanted)
         pin.computeDistances(self.geometry, gdata)
         best = self._nearest_per_pair()
         results = [gdata.distanceResults[int(k)] for k in best]
@@ -298,18 +354,13 @@ class DistanceEngine:
         if near.size:
             pin.computeJointJacobians(model, data, q)
             for i, g in enumerate(near):
-                k = best[g]
-                rows[i] = normal[g] @ self._relative_jacobian(k, point_body[g], point_other[g])
+                rows[i] = normal[g] @ self._relative_jacobian(
+                    best[g], point_body[g], point_other[g]
+                )
+        exact = np.ones(len(self.names), dtype=bool)
+        exact[groups] = group_exact
         return DistanceReport(
-            self.names,
-            distance,
-            point_body,
-            point_other,
-            normal,
-            near,
-            rows,
-            self._exact.copy(),
-            best,
+            self.names, distance, point_body, point_other, normal, near, rows, exact, best
         )
 
     def _relative_jacobian(self, pair: int, p_body: np.ndarray, p_other: np.ndarray) -> np.ndarray:
@@ -322,40 +373,16 @@ class DistanceEngine:
         return jac
 
     def _point_jacobian(self, joint: int, point: np.ndarray) -> np.ndarray:
-        """3 x n world Jacobian of ``point`` (m, world) fixed to ``joint``'s body."""
+        """3 x n world Jacobian of ``point`` (m, world) fixed to ``joint``'s body:
+        ``J_v - [r]x J_w`` with ``r`` from the joint origin to the point."""
         model, data = self.robot.model, self.robot.data
         jac = pin.getJointJacobian(model, data, joint, pin.LOCAL_WORLD_ALIGNED)
         r = point - data.oMi[joint].translation
         skew = np.array([[0, -r[2], r[1]], [r[2], 0, -r[0]], [-r[1], r[0], 0]])
         return jac[:3] - skew @ jac[3:]
 
-    def _candidates(self) -> np.ndarray:
-        """Boolean mask of the collision pairs that may hold their monitored pair's minimum."""
-        pairs = self.pairs
-        placements = [self.geometry_data.oMg[b] for b in range(self.n_bodies)]
-        rot = np.array([m.rotation for m in placements])
-        trans = np.array([m.translation for m in placements])
-        ends = np.einsum("bij,bkj->bki", rot, self._ends) + trans[:, None, :]
-        a, b = ends[pairs.body, 0], ends[pairs.body, 1]
-        axis = b - a
-        t = np.einsum("ij,ij->i", self._centres - a, axis) / np.maximum(
-            np.einsum("ij,ij->i", axis, axis), 1e-300
-        )
-        closest = a + np.clip(t, 0.0, 1.0)[:, None] * axis
-        d_seg = np.linalg.norm(closest - self._centres, axis=1)
-        outer, inner = self._outer[pairs.body], self._inner[pairs.body]
-        lower = d_seg - outer - self._radii
-        far = np.maximum(
-            np.linalg.norm(a - self._centres, axis=1), np.linalg.norm(b - self._centres, axis=1)
-        )
-        upper = np.where(np.isnan(inner), far + outer, np.maximum(d_seg - inner, 0.0))
-        best_upper = np.minimum.reduceat(upper, self._group_starts)[pairs.group]
-        best_lower = np.minimum.reduceat(lower, self._group_starts)
-        self._exact = (best_lower <= self.exact_within) | self._self_groups
-        exact = self._exact[pairs.group] & (lower <= best_upper + 1e-12)
-        return pairs.is_self | exact | (lower <= best_lower[pairs.group])
-
     def _activate(self, wanted: np.ndarray) -> None:
+        """Switch coal's active flags to ``wanted``, touching only the pairs that change."""
         for k in np.flatnonzero(wanted != self._active):
             if wanted[k]:
                 self.geometry_data.activateCollisionPair(int(k))
@@ -364,20 +391,12 @@ class DistanceEngine:
         self._active = wanted
 
     def _nearest_per_pair(self) -> np.ndarray:
-        """Per monitored pair, the index of its active collision pair nearest in distance."""
+        """Per monitored pair (in order), the active collision pair of smallest distance."""
         active = np.flatnonzero(self._active)
         results = self.geometry_data.distanceResults
         values = np.array([results[int(k)].min_distance for k in active])
         groups = self.pairs.group[active]
-        pick = active[_first_per_group(values, groups)]
-        return pick[np.argsort(self.pairs.group[pick])]
-
-
-def _first_per_group(values: np.ndarray, groups: np.ndarray) -> np.ndarray:
-    """Boolean mask picking, in every group, the entry of smallest value (ties: first)."""
-    order = np.lexsort((values, groups))
-    first = np.ones(order.size, dtype=bool)
-    first[1:] = groups[order][1:] != groups[order][:-1]
-    mask = np.zeros(values.size, dtype=bool)
-    mask[order[first]] = True
-    return mask
+        order = np.lexsort((values, groups))  # by group, then by distance
+        first = np.ones(order.size, dtype=bool)
+        first[1:] = groups[order][1:] != groups[order][:-1]
+        return active[order[first]]
