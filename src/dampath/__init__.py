@@ -5,8 +5,10 @@ SI units throughout (m, rad, s). The public API is re-exported here.
 
 from importlib.metadata import PackageNotFoundError, version
 
+from dampath.distances import DistanceEngine, DistanceReport
 from dampath.errors import ConfigError, DampathError, InputError, RobotModelError
 from dampath.robots import KaerotOptions, Limits, Robot, kaerot, to_urdf
+from dampath.scene import Scene
 
 try:
     __version__ = version("dampath")
@@ -16,11 +18,14 @@ except PackageNotFoundError:  # running from a source tree that is not installed
 __all__ = [
     "ConfigError",
     "DampathError",
+    "DistanceEngine",
+    "DistanceReport",
     "InputError",
     "KaerotOptions",
     "Limits",
     "Robot",
     "RobotModelError",
+    "Scene",
     "__version__",
     "kaerot",
     "to_urdf",
