@@ -8,7 +8,7 @@ that names the field (dotted path) and the offending value.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Annotated, Any, Literal, TypeVar
 
 import pydantic
 import yaml
@@ -56,3 +56,93 @@ def describe(exc: pydantic.ValidationError) -> str:
         return f"missing field {field!r}"
     message = error["msg"].removeprefix("Value error, ")
     return f"field {field!r}: {message} (got {error['input']!r})"
+
+
+def load(cls: type[T], path: str | Path) -> T:
+    """``cls`` validated from the YAML file at ``path``."""
+    return validate(cls, read_yaml(path), str(path))
+
+
+Positive = Annotated[float, pydantic.Field(gt=0.0, allow_inf_nan=False)]
+NonNegative = Annotated[float, pydantic.Field(ge=0.0, allow_inf_nan=False)]
+Gain = Annotated[float, pydantic.Field(gt=0.0, le=1.0, allow_inf_nan=False)]
+
+
+class WeightConfig(Model):
+    """The weight matrix M of eqs. (12)-(13), diagonal: ``qdot^T M qdot`` is dimensionless.
+
+    ``revolute`` in s^2/rad^2, ``prismatic`` in s^2/m^2; ``per_joint`` (configuration order)
+    overrides both when given.
+    """
+
+    revolute: Positive = 1.0
+    prismatic: Positive = 1.0
+    per_joint: tuple[Positive, ...] | None = None
+
+
+class PotentialPoint(Model):
+    """A point of the arm for the potential of eq. (17): ``xyz`` (m) in frame ``frame``."""
+
+    frame: str
+    xyz: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+
+class ObjectiveConfig(Model):
+    """H of eq. (17) and its gain: ``k_h`` (1/s, scales grad H in the QP's linear term),
+    the weight of 1/sqrt(det(J J^T)), and ``potential_weight`` c (m^2) of c / |P - P_dam|^2."""
+
+    k_h: NonNegative = 1.0
+    manipulability_weight: NonNegative = 1.0
+    potential_weight: NonNegative = 1e-4
+    potential_points: tuple[PotentialPoint, ...] = (
+        PotentialPoint(frame="link3"),
+        PotentialPoint(frame="link4"),
+        PotentialPoint(frame="link5"),
+    )
+
+
+class TaskConfig(Model):
+    """Closed-loop task ``J qdot = xdot_d + gain * e`` with ``gain`` in 1/s."""
+
+    gain: NonNegative = 10.0
+
+
+class JointLimitConfig(Model):
+    """Eq. (16) on the predicted pose with a ``gain`` in (0, 1]: a tick may close at most
+    that fraction of the gap to a limit. ``velocity`` (rad/s or m/s, configuration order)
+    adds velocity limits when given."""
+
+    gain: Gain = 0.5
+    velocity: tuple[Positive, ...] | None = None
+
+
+class DistanceConfig(Model):
+    """Velocity dampers ``d + dt dd/dq qdot >= d_s`` with a ``gain`` in (0, 1] (m)."""
+
+    safety_distance: NonNegative = 0.02
+    detection_distance: Positive = 0.10
+    exact_within: Positive = 0.30
+    gain: Gain = 0.5
+
+
+class SolverConfig(Model):
+    """The QP backend (through qpsolvers) and the tolerances of the reported active set."""
+
+    name: Literal["daqp", "proxqp", "osqp", "quadprog"] = "daqp"
+    active_tolerance: Positive = 1e-7
+    slack_weight: Positive = 1e6
+
+
+class IKConfig(Model):
+    """Everything a tick needs besides the robot and the scene (SI units)."""
+
+    weights: WeightConfig = WeightConfig()
+    objective: ObjectiveConfig = ObjectiveConfig()
+    task: TaskConfig = TaskConfig()
+    joint_limits: JointLimitConfig = JointLimitConfig()
+    distances: DistanceConfig = DistanceConfig()
+    solver: SolverConfig = SolverConfig()
+
+    @classmethod
+    def from_yaml(cls, path: str | Path) -> IKConfig:
+        return load(cls, path)

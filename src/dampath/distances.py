@@ -334,8 +334,13 @@ class DistanceEngine:
     def compute(self, q: object) -> DistanceReport:
         """Distances of every monitored pair at configuration ``q`` (shape ``(n,)``)."""
         q = self.robot.check_q(q)
+        pin.computeJointJacobians(self.robot.model, self.robot.data, q)
+        return self.compute_current()
+
+    def compute_current(self) -> DistanceReport:
+        """Distances at the configuration of the robot's data, where
+        ``pinocchio.computeJointJacobians`` has run (placements and joint Jacobians)."""
         model, data, gdata = self.robot.model, self.robot.data, self.geometry_data
-        pin.forwardKinematics(model, data, q)
         pin.updateGeometryPlacements(model, data, self.geometry, gdata)
         placements = [gdata.oMg[b] for b in range(self.n_bodies)]
         scene_mask, groups, group_exact = self.broad_phase.select(placements)
@@ -351,12 +356,8 @@ class DistanceEngine:
         normal = np.array([r.normal for r in results]).reshape(-1, 3)
         near = np.flatnonzero(distance < self.detection_distance)
         rows = np.zeros((near.size, self.robot.n))
-        if near.size:
-            pin.computeJointJacobians(model, data, q)
-            for i, g in enumerate(near):
-                rows[i] = normal[g] @ self._relative_jacobian(
-                    best[g], point_body[g], point_other[g]
-                )
+        for i, g in enumerate(near):
+            rows[i] = normal[g] @ self._relative_jacobian(best[g], point_body[g], point_other[g])
         exact = np.ones(len(self.names), dtype=bool)
         exact[groups] = group_exact
         return DistanceReport(
@@ -366,20 +367,11 @@ class DistanceEngine:
     def _relative_jacobian(self, pair: int, p_body: np.ndarray, p_other: np.ndarray) -> np.ndarray:
         """3 x n: velocity of the other witness point minus that of the body's."""
         body = self.geometry.geometryObjects[int(self.pairs.body[pair])]
-        jac = -self._point_jacobian(body.parentJoint, p_body)
+        jac = -self.robot.point_jacobian(body.parentJoint, p_body)
         if self.pairs.is_self[pair]:
             other = self.geometry.geometryObjects[int(self.pairs.other[pair])]
-            jac += self._point_jacobian(other.parentJoint, p_other)
+            jac += self.robot.point_jacobian(other.parentJoint, p_other)
         return jac
-
-    def _point_jacobian(self, joint: int, point: np.ndarray) -> np.ndarray:
-        """3 x n world Jacobian of ``point`` (m, world) fixed to ``joint``'s body:
-        ``J_v - [r]x J_w`` with ``r`` from the joint origin to the point."""
-        model, data = self.robot.model, self.robot.data
-        jac = pin.getJointJacobian(model, data, joint, pin.LOCAL_WORLD_ALIGNED)
-        r = point - data.oMi[joint].translation
-        skew = np.array([[0, -r[2], r[1]], [r[2], 0, -r[0]], [-r[1], r[0], 0]])
-        return jac[:3] - skew @ jac[3:]
 
     def _activate(self, wanted: np.ndarray) -> None:
         """Switch coal's active flags to ``wanted``, touching only the pairs that change."""

@@ -1,0 +1,26 @@
+# Per-tick velocity IK settings (SI units: m, rad, s). Every field is optional; these are the
+# defaults of dampath.config.IKConfig, written out.
+weights:                 # diagonal weight matrix M of eqs. (12)-(13)
+  revolute: 1.0          # s^2/rad^2
+  prismatic: 1.0         # s^2/m^2
+objective:               # H of eq. (17)
+  k_h: 1.0               # 1/s
+  manipulability_weight: 1.0
+  potential_weight: 1.0e-4   # m^2, c of c / |P - P_dam|^2
+  potential_points:
+    - {frame: link3}
+    - {frame: link4}
+    - {frame: link5}
+task:
+  gain: 10.0             # 1/s on the pose error
+joint_limits:
+  gain: 0.5              # fraction of the gap to a limit a tick may close
+distances:
+  safety_distance: 0.02  # m
+  detection_distance: 0.10
+  exact_within: 0.30
+  gain: 0.5
+solver:
+  name: daqp             # daqp | proxqp | osqp | quadprog (optional extra)
+  active_tolerance: 1.0e-7
+  slack_weight: 1.0e6

@@ -1,0 +1,261 @@
+"""The per-tick QP: closed form without active constraints, KKT conditions, agreement of the
+backends, limits and obstacles respected in closed loop, infeasible ticks and bad input."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import qpsolvers
+
+import dampath
+from conftest import CONFIGS
+from dampath.config import IKConfig
+from dampath.distances import DistanceEngine
+from dampath.objective import kinematic_hessian
+from dampath.qp import StepStatus, VelocityIK
+from dampath.scene import Scene
+
+BACKENDS = [s for s in ("daqp", "proxqp", "osqp", "quadprog") if s in qpsolvers.available_solvers]
+#: KKT tolerance per backend: the active-set solvers are exact, the others iterative.
+KKT_TOL = {"daqp": 1e-8, "quadprog": 1e-8, "proxqp": 1e-6, "osqp": 1e-5}
+
+
+def config(**sections) -> IKConfig:
+    return IKConfig.model_validate(sections)
+
+
+def weighted_closed_form(J, M, b, grad, k_h):
+    """qdot = J+ b - k_h (I - J+ J) M^-1 grad H, J+ = M^-1 J^T (J M^-1 J^T)^-1 (eq. 13)."""
+    Minv = np.linalg.inv(M)
+    pinv = Minv @ J.T @ np.linalg.inv(J @ Minv @ J.T)
+    return pinv @ b - k_h * (np.eye(M.shape[0]) - pinv @ J) @ Minv @ grad
+
+
+def test_unconstrained_step_is_the_weighted_closed_form(kaerot):
+    rng = np.random.default_rng(4)
+    for _ in range(20):
+        weights = tuple(rng.uniform(0.2, 5.0, kaerot.n))
+        ik = VelocityIK(kaerot, None, config(weights={"per_joint": weights}))
+        lo, hi = kaerot.limits.lower, kaerot.limits.upper
+        q = rng.uniform(lo + 0.3 * (hi - lo), hi - 0.3 * (hi - lo))
+        xdot = rng.normal(scale=0.05, size=6)
+        result = ik.step(q, xdot, 1e-3)
+        assert result.status is StepStatus.SOLVED and result.active.size == 0
+        expected = weighted_closed_form(
+            kaerot.jacobian(q), np.diag(weights), xdot, ik.gradient(q), 1.0
+        )
+        assert np.allclose(result.qdot, expected, atol=1e-9, rtol=0)
+
+
+def test_target_closes_the_loop_on_the_pose_error(kaerot):
+    ik = VelocityIK(kaerot, None, config(objective={"k_h": 0.0}, task={"gain": 5.0}))
+    q = kaerot.neutral()
+    target = kaerot.fk(q + 0.01)
+    result = ik.step(q, np.zeros(6), 1e-3, target=target)
+    pose = kaerot.fk(q)
+    from dampath.problem import pose_error
+
+    error = pose_error(pose, target)
+    assert np.allclose(result.problem.b, 5.0 * error)
+    assert np.allclose(kaerot.jacobian(q) @ result.qdot, 5.0 * error, atol=1e-9)
+
+
+def test_gradient_matches_finite_differences(scene, kaerot):
+    ik = VelocityIK(kaerot, scene)
+    rng = np.random.default_rng(8)
+    for _ in range(10):
+        q = kaerot.random_configuration(rng)
+        h = 1e-6
+        fd = np.array(
+            [(ik.objective(q + h * e) - ik.objective(q - h * e)) / (2 * h) for e in np.eye(8)]
+        )
+        grad = ik.gradient(q)
+        assert np.allclose(grad, fd, rtol=1e-6, atol=1e-6 * max(1.0, np.abs(grad).max()))
+
+
+def test_kinematic_hessian_layout_matches_finite_differences(kaerot):
+    import pinocchio as pin
+
+    model, data = kaerot.model, kaerot.model.createData()
+    joint = model.njoints - 1
+    q, h = kaerot.neutral() + 0.1, 1e-6
+
+    def jac(q):
+        pin.computeJointJacobians(model, data, q)
+        return pin.getJointJacobian(model, data, joint, pin.WORLD).copy()
+
+    pin.computeJointJacobians(model, data, q)
+    pin.computeJointKinematicHessians(model, data, q)
+    hessian = kinematic_hessian(model, data, joint)
+    for k, e in enumerate(np.eye(8)):
+        assert np.allclose(hessian[:, :, k], (jac(q + h * e) - jac(q - h * e)) / (2 * h), atol=1e-8)
+
+
+def tick_with_active(robot: dampath.Robot, count: int, seed: int):
+    """(q, xdot, dt) of a tick whose solution has ``count`` active joint-limit rows: the
+    joints the free solution moves fastest are placed so close to the limit they move to
+    that their rows cut it."""
+    ik = VelocityIK(robot, None)
+    rng = np.random.default_rng(seed)
+    dt = 1e-3
+    lo, hi = robot.limits.lower, robot.limits.upper
+    for _ in range(100):
+        q = rng.uniform(lo + 0.3 * (hi - lo), hi - 0.3 * (hi - lo))
+        xdot = rng.normal(scale=0.2, size=6)
+        free = ik.step(q, xdot, dt).qdot
+        for k in np.argsort(-np.abs(free))[:count]:
+            gap = 0.3 * abs(free[k]) * dt / 0.5  # the row allows 30 % of the free speed
+            q[k] = hi[k] - gap if free[k] > 0 else lo[k] + gap
+        result = ik.step(q, xdot, dt)
+        if result.status is StepStatus.SOLVED and result.active.size == count:
+            return q, xdot, dt
+    raise AssertionError(f"no tick with {count} active rows found")
+
+
+@pytest.mark.parametrize("count", [0, 1, 2])
+def test_backends_agree_and_satisfy_kkt(kaerot, count):
+    q, xdot, dt = tick_with_active(kaerot, count, seed=count)
+    results = {}
+    for backend in BACKENDS:
+        ik = VelocityIK(kaerot, None, config(solver={"name": backend}))
+        result = ik.step(q, xdot, dt)
+        assert_kkt(result, KKT_TOL[backend])
+        results[backend] = result
+    reference = results["daqp"]
+    assert reference.active.size == count
+    for backend, result in results.items():
+        assert np.allclose(result.qdot, reference.qdot, atol=1e-5), backend
+        assert np.array_equal(result.active, reference.active), backend
+        assert np.allclose(result.multipliers, reference.multipliers, atol=1e-4), backend
+
+
+def assert_kkt(result, tol):
+    """Stationarity, primal and dual feasibility, complementarity of a solved tick."""
+    p = result.problem
+    x, z, y = result.qdot, result.duals, result.task_duals
+    G, h = p.rows.G, p.rows.h
+    scale = 1.0 + np.abs(p.c).max() + np.abs(p.b).max()
+    assert np.abs(p.M @ x + p.c + p.J.T @ y + G.T @ z).max() <= tol * scale
+    assert np.abs(p.J @ x - p.b).max() <= tol * scale
+    assert np.all(G @ x - h <= tol * scale)
+    assert np.all(z >= -tol * scale)
+    assert np.abs(z * (G @ x - h)).max() <= tol * scale
+
+
+def test_multipliers_relate_to_the_paper_mu(kaerot):
+    """z_W = k_h mu_14 - S (J_ew M^-1 J_ew^T)^-1 [b; h_W] for the active rows W."""
+    q, xdot, dt = tick_with_active(kaerot, 2, seed=2)
+    ik = VelocityIK(kaerot, None)
+    result = ik.step(q, xdot, dt)
+    p = result.problem
+    rows = np.searchsorted(p.rows.ids, result.active)
+    J_ew = np.vstack([p.J, p.rows.G[rows]])
+    Minv = np.linalg.inv(p.M)
+    inverse = np.linalg.inv(J_ew @ Minv @ J_ew.T)
+    mu_14 = -(inverse @ J_ew @ Minv @ p.grad_H)[6:]
+    drive = (inverse @ np.concatenate([p.b, p.rows.h[rows]]))[6:]
+    assert np.allclose(result.multipliers, p.k_h * mu_14 - drive, atol=1e-8)
+
+
+def test_joint_pushed_against_its_limit_stops_there(kaerot):
+    """The cheap platform takes a twist along its axis until its upper limit stops it."""
+    ik = VelocityIK(kaerot, None, config(weights={"prismatic": 0.01}, objective={"k_h": 0.0}))
+    q = kaerot.neutral()
+    q[0] = 0.3
+    dt, lo, hi = 2e-3, kaerot.limits.lower, kaerot.limits.upper
+    twist = np.array([0.0, 0.0, 0.3, 0.0, 0.0, 0.0])  # 0.3 m/s along base z, the platform axis
+    for _ in range(1000):
+        q = q + dt * ik.step(q, twist, dt).qdot
+        assert np.all(q >= lo - 1e-12) and np.all(q <= hi + 1e-12)  # solver precision
+    assert q[0] == pytest.approx(hi[0], abs=1e-6)
+
+
+def test_link_driven_towards_an_obstacle_stops_at_safety_distance(tmp_path, kaerot):
+    """The platform pushes link1 towards the manway's outer face: it stops at d_s."""
+    text = (
+        (CONFIGS / "channel_head.yaml").read_text().replace("base_offset: 0.65", "base_offset: 0.3")
+    )
+    (tmp_path / "scene.yaml").write_text(text)
+    (tmp_path / "dam_segment.yaml").write_text((CONFIGS / "dam_segment.yaml").read_text())
+    scene = Scene.from_yaml(tmp_path / "scene.yaml")
+    cfg = config(weights={"prismatic": 0.01}, objective={"k_h": 0.0})
+    ik = VelocityIK(kaerot, scene, cfg)
+    truth = DistanceEngine(ik.robot, scene, exact_within=np.inf)
+    safety = cfg.distances.safety_distance
+    q, dt = scene.home(8), 2e-3
+    inward = scene.base_pose[:3, 2]
+    twist = np.concatenate([0.3 * inward, np.zeros(3)])
+    k = truth.names.index("link1/manway")
+    for _ in range(600):
+        q = q + dt * ik.step(q, twist, dt).qdot
+        report = truth.compute(q)
+        assert report.distance.min() >= safety - 1e-9
+    assert report.distance[k] == pytest.approx(safety, abs=1e-3)
+
+
+def test_infeasible_tick_relaxes_the_task_safely(kaerot):
+    """Every joint at a limit and a twist that needs them all outwards: relaxed, safe."""
+    ik = VelocityIK(kaerot, None, config(objective={"k_h": 0.0}))
+    lo, hi = kaerot.limits.lower, kaerot.limits.upper
+    q = np.where(np.arange(8) % 2 == 0, hi, lo)
+    outwards = np.where(np.arange(8) % 2 == 0, 1.0, -1.0) * 0.1
+    twist = kaerot.jacobian(q) @ outwards
+    result = ik.step(q, twist, 1e-3)
+    assert result.status is StepStatus.TASK_RELAXED
+    assert np.all(np.isfinite(result.qdot)) and result.task_residual > 1e-3
+    next_q = q + 1e-3 * result.qdot
+    assert np.all(next_q >= lo - 1e-12) and np.all(next_q <= hi + 1e-12)
+
+
+def test_contradictory_rows_stop_the_robot(kaerot):
+    from dataclasses import replace
+
+    from dampath.constraints import Rows
+
+    ik = VelocityIK(kaerot, None)
+    problem, _ = ik.builder.build(kaerot.neutral(), np.zeros(6), 1e-3)
+    G = np.zeros((2, 8))
+    G[0, 3], G[1, 3] = 1.0, -1.0  # qdot_3 <= -1 and qdot_3 >= 1
+    rows = Rows(np.array([1, 2]), ("a", "b"), G, np.array([-1.0, -1.0]))
+    solved = ik.solve(replace(problem, rows=rows))
+    assert solved.status is StepStatus.INFEASIBLE and np.array_equal(solved.qdot, np.zeros(8))
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        ((np.full(8, np.nan), np.zeros(6), 1e-3), "q must be finite"),
+        ((np.zeros(7), np.zeros(6), 1e-3), r"q must have shape \(8,\)"),
+        ((None, np.zeros(5), 1e-3), r"xdot_d must have shape \(6,\)"),
+        ((None, np.array([0, 0, np.inf, 0, 0, 0]), 1e-3), "xdot_d must be finite"),
+        ((None, np.zeros(6), 0.0), "dt must be a finite number of seconds > 0, got 0.0"),
+        ((None, np.zeros(6), -1e-3), "dt must be a finite number of seconds > 0"),
+        ((None, np.zeros(6), float("nan")), "dt must be a finite number of seconds > 0"),
+    ],
+)
+def test_bad_input_raises_input_error(kaerot, args, message):
+    ik = VelocityIK(kaerot, None)
+    q, xdot, dt = args
+    with pytest.raises(dampath.InputError, match=message):
+        ik.step(kaerot.neutral() if q is None else q, xdot, dt)
+
+
+def test_bad_target_raises_input_error(kaerot):
+    ik = VelocityIK(kaerot, None)
+    with pytest.raises(dampath.InputError, match="target must be a finite 4x4 pose"):
+        ik.step(kaerot.neutral(), np.zeros(6), 1e-3, target=np.eye(3))
+    with pytest.raises(dampath.InputError, match="orthonormal"):
+        ik.step(kaerot.neutral(), np.zeros(6), 1e-3, target=2 * np.eye(4))
+
+
+def test_config_file_and_errors(tmp_path, kaerot):
+    assert IKConfig.from_yaml(CONFIGS / "ik.yaml") == IKConfig()
+    bad = tmp_path / "ik.yaml"
+    bad.write_text("solver:\n  name: cvxopt\n")
+    with pytest.raises(dampath.ConfigError, match="solver.name"):
+        IKConfig.from_yaml(bad)
+    bad.write_text("distances:\n  gain: 1.5\n")
+    with pytest.raises(dampath.ConfigError, match=r"field 'distances.gain'.*\(got 1.5\)"):
+        IKConfig.from_yaml(bad)
+    with pytest.raises(dampath.ConfigError, match="weights.per_joint' must hold 8 values"):
+        VelocityIK(kaerot, None, config(weights={"per_joint": [1.0, 2.0]}))
