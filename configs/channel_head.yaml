@@ -35,7 +35,7 @@ robot:
   base_offset: 0.65         # robot base on the manway axis, 0.65 m outside its outer end
   base_roll: 0.0            # rad, about the manway axis
   # home configuration, Pinocchio order: [platform (m), joints 1..7 (rad)]
-  home: [0.0, 0.0, -1.5708, 0.0, 0.0, -1.5708, -1.5708, 1.5708]
+  home: [0.0, 1.83, 0.04, -1.68, -0.29, -1.19, -1.35, 0.61]
 
 payload: dam_segment.yaml   # the carried nozzle-dam segment, held at the tool frame
 

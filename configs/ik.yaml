@@ -19,6 +19,7 @@ distances:
   safety_distance: 0.02  # m
   detection_distance: 0.10
   exact_within: 0.30
+  seam_band: 0.005       # m: neighbours of the nearest solid within this also get dampers
   gain: 0.5
 solver:
   name: daqp             # daqp | proxqp | osqp | quadprog (optional extra)

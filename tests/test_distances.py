@@ -18,28 +18,31 @@ def configurations(robot: dampath.Robot, count: int, seed: int) -> list[np.ndarr
     return [robot.random_configuration(rng) for _ in range(count)]
 
 
+def pair_distance(engine: DistanceEngine, q: np.ndarray, pair: int) -> float:
+    """Distance (m) of one collision pair of ``engine`` at ``q``, straight from coal."""
+    gdata = pin.GeometryData(engine.geometry)
+    pin.updateGeometryPlacements(engine.robot.model, engine.robot.data, engine.geometry, gdata, q)
+    return pin.computeDistance(engine.geometry, gdata, int(pair)).min_distance
+
+
 def test_rows_match_central_differences(engine):
     robot, h = engine.robot, 1e-5
     checked = self_checked = 0
     for q in configurations(robot, 150, seed=11):
         report = engine.compute(q)
-        for i, g in enumerate(report.near):
-            if report.distance[g] <= 1e-3:
+        for i, pair in enumerate(report.contact_pair):
+            if report.contact_distance[i] <= 1e-3:
                 continue
             fd = np.zeros(robot.n)
-            smooth = True
             for k in range(robot.n):
                 step = np.zeros(robot.n)
                 step[k] = h
-                plus, minus = engine.compute(q + step), engine.compute(q - step)
-                same = plus.source[g] == minus.source[g] == report.source[g]
-                smooth &= bool(same)
-                fd[k] = (plus.distance[g] - minus.distance[g]) / (2 * h)
-            if not smooth:  # the nearest solid changed: a kink, not a derivative
-                continue
-            assert np.allclose(report.rows[i], fd, atol=1e-6), report.names[g]
+                fd[k] = (
+                    pair_distance(engine, q + step, pair) - pair_distance(engine, q - step, pair)
+                ) / (2 * h)
+            assert np.allclose(report.rows[i], fd, atol=1e-6), engine.pair_name(pair)
             checked += 1
-            self_checked += engine.pairs.is_self[report.source[g]]
+            self_checked += engine.pairs.is_self[pair]
     assert checked >= 10 and self_checked >= 1
 
 
@@ -105,14 +108,20 @@ def test_adjacent_payload_pairs_are_filtered(engine):
     assert {"link7/bowl", "dam_segment/manway", "link3/nozzle_ring"} <= names
 
 
-def test_report_shapes_and_near_rows(engine):
-    q = engine.robot.random_configuration(np.random.default_rng(1))
-    report = engine.compute(q)
-    count = len(engine.names)
-    assert report.distance.shape == (count,) and report.normal.shape == (count, 3)
-    assert np.allclose(np.linalg.norm(report.normal, axis=1), 1.0)
-    assert np.array_equal(report.near, np.flatnonzero(report.distance < 0.1))
-    assert report.rows.shape == (report.near.size, engine.robot.n)
+def test_report_shapes_and_contacts(engine):
+    rng = np.random.default_rng(1)
+    for _ in range(10):
+        report = engine.compute(engine.robot.random_configuration(rng))
+        count = len(engine.names)
+        assert report.distance.shape == (count,) and report.normal.shape == (count, 3)
+        assert np.allclose(np.linalg.norm(report.normal, axis=1), 1.0)
+        # every pair nearer than the detection distance has its nearest solid as a contact
+        near = np.flatnonzero(report.distance < 0.1)
+        assert set(report.source[near]) <= set(report.contact_pair)
+        assert np.all(report.contact_distance < 0.1)
+        group_min = report.distance[report.contact_group]
+        assert np.all(report.contact_distance <= group_min + engine.seam_band)
+        assert report.rows.shape == (report.contact_pair.size, engine.robot.n)
     witness_gap = np.linalg.norm(report.point_other - report.point_body, axis=1)
     apart = report.distance > 0
     assert np.allclose(witness_gap[apart], report.distance[apart], atol=1e-8)

@@ -171,7 +171,11 @@ def test_joint_pushed_against_its_limit_stops_there(kaerot):
 
 
 def test_link_driven_towards_an_obstacle_stops_at_safety_distance(tmp_path, kaerot):
-    """The platform pushes link1 towards the manway's outer face: it stops at d_s."""
+    """The platform pushes the arm's base links towards the manway's outer face: the
+    nearest stops at d_s.
+
+    Checked after every tick with the exact distances. While a link slides along a face the
+    linear prediction misses a second-order term (dt |qdot|)^2 kappa; 1e-6 m bounds it."""
     text = (
         (CONFIGS / "channel_head.yaml").read_text().replace("base_offset: 0.65", "base_offset: 0.3")
     )
@@ -185,12 +189,12 @@ def test_link_driven_towards_an_obstacle_stops_at_safety_distance(tmp_path, kaer
     q, dt = scene.home(8), 2e-3
     inward = scene.base_pose[:3, 2]
     twist = np.concatenate([0.3 * inward, np.zeros(3)])
-    k = truth.names.index("link1/manway")
     for _ in range(600):
         q = q + dt * ik.step(q, twist, dt).qdot
         report = truth.compute(q)
-        assert report.distance.min() >= safety - 1e-9
-    assert report.distance[k] == pytest.approx(safety, abs=1e-3)
+        assert report.distance.min() >= safety - 1e-6
+    name, distance = report.minimum()
+    assert name.endswith("/manway") and distance == pytest.approx(safety, abs=1e-3)
 
 
 def test_infeasible_tick_relaxes_the_task_safely(kaerot):
@@ -259,3 +263,47 @@ def test_config_file_and_errors(tmp_path, kaerot):
         IKConfig.from_yaml(bad)
     with pytest.raises(dampath.ConfigError, match="weights.per_joint' must hold 8 values"):
         VelocityIK(kaerot, None, config(weights={"per_joint": [1.0, 2.0]}))
+
+
+def test_backends_agree_on_a_tick_with_an_active_distance(tmp_path, kaerot):
+    """link1 close to the manway's outer face; dt chosen so that its damper cuts the free
+    solution's approach speed to 30 %: a solved tick with one distance row active (link1's
+    or that of the link the arm then moves instead)."""
+    text = (
+        (CONFIGS / "channel_head.yaml").read_text().replace("base_offset: 0.65", "base_offset: 0.3")
+    )
+    (tmp_path / "scene.yaml").write_text(text)
+    (tmp_path / "dam_segment.yaml").write_text((CONFIGS / "dam_segment.yaml").read_text())
+    scene = Scene.from_yaml(tmp_path / "scene.yaml")
+    sections = {"weights": {"prismatic": 0.01}, "objective": {"k_h": 0.0}}
+    ik = VelocityIK(kaerot, scene, config(**sections))
+    q = scene.home(8)
+    q[0] = 0.18  # link1 a few centimetres from the manway's outer face
+    report = ik.builder.engine.compute(q)
+    k = report.names.index("link1/manway")
+    gap = report.distance[k] - ik.config.distances.safety_distance
+    assert 0.0 < gap < 0.08
+    rng = np.random.default_rng(0)
+    for _ in range(50):
+        twist = np.concatenate([0.3 * scene.base_pose[:3, 2], np.zeros(3)])
+        twist += rng.normal(scale=0.05, size=6)
+        free = ik.step(q, twist, 1e-6)
+        rows = free.problem.rows
+        row = int(np.flatnonzero(rows.ids == 17 + report.source[k])[0])
+        speed = rows.G[row] @ free.qdot  # approach speed of link1 to the face, m/s
+        if speed <= 0:
+            continue
+        dt = 0.5 * gap / (0.3 * speed)
+        reference = ik.step(q, twist, dt)
+        active = reference.active.tolist()
+        if reference.status is StepStatus.SOLVED and len(active) == 1 and active[0] > 16:
+            break
+    else:
+        raise AssertionError("no solved tick with one distance damper active")
+    for backend in BACKENDS:
+        solver = VelocityIK(kaerot, scene, config(**sections, solver={"name": backend}))
+        result = solver.step(q, twist, dt)
+        assert result.status is StepStatus.SOLVED, backend
+        assert_kkt(result, KKT_TOL[backend])
+        assert np.array_equal(result.active, reference.active), backend
+        assert np.allclose(result.qdot, reference.qdot, atol=1e-5), backend

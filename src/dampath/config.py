@@ -117,11 +117,17 @@ class JointLimitConfig(Model):
 
 
 class DistanceConfig(Model):
-    """Velocity dampers ``d + dt dd/dq qdot >= d_s`` with a ``gain`` in (0, 1] (m)."""
+    """Velocity dampers ``d + dt dd/dq qdot >= d_s`` with a ``gain`` in (0, 1] (m).
+
+    Every solid within ``seam_band`` of a monitored pair's nearest one also gets a damper:
+    at a seam between two panels the nearest one changes, and a neighbour that is not held
+    could come closer than d_s in one tick. The band must exceed the largest change of a
+    distance in one tick (dt times the fastest point speed)."""
 
     safety_distance: NonNegative = 0.02
     detection_distance: Positive = 0.10
     exact_within: Positive = 0.30
+    seam_band: NonNegative = 0.005
     gain: Gain = 0.5
 
 

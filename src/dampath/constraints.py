@@ -11,9 +11,11 @@ the gap to a boundary. Ids:
 
 - ``1 .. 2n``: joint limits of eq. (16); joint number i owns ``2i-1`` (``theta_min - theta``)
   and ``2i`` (``theta - theta_max``);
-- ``2n + 1 + k``: the distance damper of monitored pair k, ``R = d_s - d``, grad R = -dd/dq;
-- after those, ``2n + P + 2k - 1`` and ``2n + P + 2k`` for the velocity limits of joint number
-  k, ``-qdot <= v`` and ``qdot <= v`` (only when velocity limits are configured).
+- ``2n + 1 + k``: the distance damper of collision pair k of the distance engine (a body and
+  one solid, or the payload and a link; named ``link3/bowl.123``), ``R = d_s - d``,
+  grad R = -dd/dq, for every contact of the tick's distance report;
+- after those, ``2n + C + 2i - 1`` and ``2n + C + 2i`` (C collision pairs) for the velocity
+  limits of joint number i, ``-qdot <= v`` and ``qdot <= v`` (only when configured).
 """
 
 from __future__ import annotations
@@ -80,7 +82,8 @@ class JointLimits:
 
 
 class DistanceDampers:
-    """``R = d_s - d <= 0`` for every monitored pair within the detection distance."""
+    """``R = d_s - d <= 0`` for every contact of a distance report (``names`` per collision
+    pair of the engine, ids from ``first_id``)."""
 
     def __init__(self, names: tuple[str, ...], first_id: int, safety: float, gain: float) -> None:
         self.names = names
@@ -89,11 +92,11 @@ class DistanceDampers:
         self.gain = gain
 
     def rows(self, report: DistanceReport, dt: float) -> Rows:
-        near = report.near
-        values = self.safety - report.distance[near]
+        pairs = report.contact_pair
+        values = self.safety - report.contact_distance
         return Rows(
-            self.first_id + near,
-            tuple(self.names[k] for k in near),
+            self.first_id + pairs,
+            tuple(self.names[k] for k in pairs),
             -report.rows,
             -self.gain * values / dt,
         )

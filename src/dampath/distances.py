@@ -45,12 +45,14 @@ GJK_TOLERANCE = 1e-9  # m; coal's default is 1e-6
 class DistanceReport:
     """Distances of every monitored pair at one configuration (world frame, m).
 
-    ``distance`` (P,), ``point_body`` and ``point_other`` (P, 3), ``normal`` (P, 3) unit,
-    from the body towards the other side. ``near`` (k,) indexes the pairs closer than the
-    detection distance, and ``rows`` (k, n) holds their dd/dq in the same order.
-    ``exact`` (P,) is False for far pairs measured to one solid only (an upper bound).
-    ``source`` (P,) is the index of the collision pair (in ``engine.geometry``) that gave
-    each distance: the nearest solid, for diagnostics.
+    Per monitored pair: ``distance`` (P,), ``point_body`` and ``point_other`` (P, 3),
+    ``normal`` (P, 3) unit, from the body towards the other side; ``exact`` (P,), False for
+    far pairs measured to one solid only (an upper bound); ``source`` (P,), the collision
+    pair (index in ``engine.geometry``) of the nearest solid.
+
+    Per *contact*, a collision pair closer than the detection distance and within the seam
+    band of its monitored pair's minimum: ``contact_pair`` (k,) its index, ``contact_group``
+    (k,) its monitored pair, ``contact_distance`` (k,) and ``rows`` (k, n) its dd/dq.
     """
 
     names: tuple[str, ...]
@@ -58,10 +60,12 @@ class DistanceReport:
     point_body: np.ndarray
     point_other: np.ndarray
     normal: np.ndarray
-    near: np.ndarray
-    rows: np.ndarray
     exact: np.ndarray
     source: np.ndarray
+    contact_pair: np.ndarray
+    contact_group: np.ndarray
+    contact_distance: np.ndarray
+    rows: np.ndarray
 
     def minimum(self) -> tuple[str, float]:
         """The closest pair's name and its distance (m)."""
@@ -187,8 +191,9 @@ class BroadPhase:
     ``lower = d_seg - outer - r_s`` apart, and the pair is at most
     ``upper = max(d_seg - inner, 0)`` apart (c lies inside the solid, the inner ball around
     the segment inside the body). A solid whose ``lower`` exceeds the best ``upper`` of its
-    monitored pair cannot be the nearest. A monitored pair whose best ``lower`` is beyond
-    ``exact_within`` keeps only the solid of smallest ``lower``.
+    monitored pair by more than ``band`` cannot be within ``band`` of the nearest. A
+    monitored pair whose best ``lower`` is beyond ``exact_within`` keeps only the solid of
+    smallest ``lower``.
     """
 
     def __init__(
@@ -197,6 +202,7 @@ class BroadPhase:
         solids: list[Solid],
         pairs: PairTable,
         exact_within: float,
+        band: float = 0.0,
     ) -> None:
         scene = ~pairs.is_self
         self.count = int(scene.sum())  # scene pairs come first
@@ -214,6 +220,7 @@ class BroadPhase:
         self.groups = group[self.starts]
         self.index = np.cumsum(np.diff(group, prepend=-1) != 0) - 1  # group order per pair
         self.exact_within = exact_within
+        self.band = band
 
     def select(self, placements: list[pin.SE3]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Mask (count,) of scene pairs to measure, the monitored pairs they belong to
@@ -242,7 +249,7 @@ class BroadPhase:
         best_upper = np.minimum.reduceat(upper, self.starts)
         exact = best_lower <= self.exact_within
         index = self.index
-        keep = exact[index] & (lower <= best_upper[index] + 1e-12)
+        keep = exact[index] & (lower <= best_upper[index] + self.band + 1e-12)
         return keep | (lower <= best_lower[index]), self.groups, exact
 
 
@@ -263,6 +270,7 @@ class DistanceEngine:
         detection_distance: float = 0.10,
         exact_within: float = 0.30,
         with_payload: bool = True,
+        seam_band: float = 0.005,
     ) -> None:
         if not detection_distance > 0.0:
             raise InputError(f"detection_distance must be > 0 m, got {detection_distance}")
@@ -274,6 +282,7 @@ class DistanceEngine:
         self.robot = robot
         self.scene = scene
         self.detection_distance = float(detection_distance)
+        self.seam_band = float(seam_band)
         self.geometry = robot.geometry.copy()
         if with_payload:
             self.geometry.addGeometryObject(payload_object(robot, scene.payload))
@@ -289,7 +298,9 @@ class DistanceEngine:
         self.geometry_data = pin.GeometryData(self.geometry)
         for request in self.geometry_data.distanceRequests:
             request.gjk_tolerance = GJK_TOLERANCE
-        self.broad_phase = BroadPhase(self.body_objects(), self.solids, self.pairs, exact_within)
+        self.broad_phase = BroadPhase(
+            self.body_objects(), self.solids, self.pairs, exact_within, self.seam_band
+        )
         self._active = self.pairs.is_self.copy()  # payload-to-link pairs: always measured
         for k in np.flatnonzero(~self._active):
             self.geometry_data.deactivateCollisionPair(int(k))
@@ -348,21 +359,46 @@ class DistanceEngine:
         wanted[: scene_mask.size] = scene_mask
         self._activate(wanted)
         pin.computeDistances(self.geometry, gdata)
-        best = self._nearest_per_pair()
-        results = [gdata.distanceResults[int(k)] for k in best]
-        distance = np.array([r.min_distance for r in results])
-        point_body = np.array([r.getNearestPoint1() for r in results]).reshape(-1, 3)
-        point_other = np.array([r.getNearestPoint2() for r in results]).reshape(-1, 3)
-        normal = np.array([r.normal for r in results]).reshape(-1, 3)
-        near = np.flatnonzero(distance < self.detection_distance)
-        rows = np.zeros((near.size, self.robot.n))
-        for i, g in enumerate(near):
-            rows[i] = normal[g] @ self._relative_jacobian(best[g], point_body[g], point_other[g])
+        active = np.flatnonzero(self._active)
+        results = gdata.distanceResults
+        values = np.array([results[int(k)].min_distance for k in active])
+        best = self._nearest_per_pair(active, values)
+        nearest = [results[int(k)] for k in best]
+        distance = np.array([r.min_distance for r in nearest])
         exact = np.ones(len(self.names), dtype=bool)
         exact[groups] = group_exact
-        return DistanceReport(
-            self.names, distance, point_body, point_other, normal, near, rows, exact, best
+        group = self.pairs.group[active]
+        is_contact = (values < self.detection_distance) & (
+            values <= distance[group] + self.seam_band
         )
+        contacts = active[is_contact]
+        rows = np.array([self._row(results[int(k)], int(k)) for k in contacts]).reshape(
+            -1, self.robot.n
+        )
+        return DistanceReport(
+            names=self.names,
+            distance=distance,
+            point_body=np.array([r.getNearestPoint1() for r in nearest]).reshape(-1, 3),
+            point_other=np.array([r.getNearestPoint2() for r in nearest]).reshape(-1, 3),
+            normal=np.array([r.normal for r in nearest]).reshape(-1, 3),
+            exact=exact,
+            source=best,
+            contact_pair=contacts,
+            contact_group=group[is_contact],
+            contact_distance=values[is_contact],
+            rows=rows,
+        )
+
+    def pair_name(self, pair: int) -> str:
+        """``body/solid`` name of a collision pair, e.g. ``link3/bowl.123``."""
+        objects = self.geometry.geometryObjects
+        body, other = objects[int(self.pairs.body[pair])], objects[int(self.pairs.other[pair])]
+        return f"{body.name}/{other.name}"
+
+    def _row(self, result: coal.DistanceResult, pair: int) -> np.ndarray:
+        """dd/dq (n,) of one collision pair from its witness points and normal."""
+        jac = self._relative_jacobian(pair, result.getNearestPoint1(), result.getNearestPoint2())
+        return result.normal @ jac
 
     def _relative_jacobian(self, pair: int, p_body: np.ndarray, p_other: np.ndarray) -> np.ndarray:
         """3 x n: velocity of the other witness point minus that of the body's."""
@@ -382,11 +418,8 @@ class DistanceEngine:
                 self.geometry_data.deactivateCollisionPair(int(k))
         self._active = wanted
 
-    def _nearest_per_pair(self) -> np.ndarray:
+    def _nearest_per_pair(self, active: np.ndarray, values: np.ndarray) -> np.ndarray:
         """Per monitored pair (in order), the active collision pair of smallest distance."""
-        active = np.flatnonzero(self._active)
-        results = self.geometry_data.distanceResults
-        values = np.array([results[int(k)].min_distance for k in active])
         groups = self.pairs.group[active]
         order = np.lexsort((values, groups))  # by group, then by distance
         first = np.ones(order.size, dtype=bool)

@@ -94,12 +94,15 @@ class TickBuilder:
         if scene is not None:
             dist = config.distances
             self.engine = DistanceEngine(
-                self.robot, scene, dist.detection_distance, dist.exact_within
+                self.robot,
+                scene,
+                dist.detection_distance,
+                dist.exact_within,
+                seam_band=dist.seam_band,
             )
-            pairs = len(self.engine.names)
-            self.dampers = DistanceDampers(
-                self.engine.names, 2 * n + 1, dist.safety_distance, dist.gain
-            )
+            pairs = len(self.engine.pairs.group)
+            pair_names = tuple(self.engine.pair_name(k) for k in range(pairs))
+            self.dampers = DistanceDampers(pair_names, 2 * n + 1, dist.safety_distance, dist.gain)
         self.velocity: VelocityLimits | None = None
         if config.joint_limits.velocity is not None:
             if len(config.joint_limits.velocity) != n:
@@ -111,8 +114,8 @@ class TickBuilder:
                 self.robot, np.array(config.joint_limits.velocity), 2 * n + pairs + 1
             )
         self.names = dict(zip(self.limits.ids.tolist(), self.limits.names, strict=True))
-        if self.engine is not None:
-            self.names |= {2 * n + 1 + k: name for k, name in enumerate(self.engine.names)}
+        if self.dampers is not None:
+            self.names |= {2 * n + 1 + k: name for k, name in enumerate(self.dampers.names)}
         if self.velocity is not None:
             self.names |= dict(zip(self.velocity.ids.tolist(), self.velocity.names, strict=True))
 

@@ -387,12 +387,17 @@ def _cell_reaches(cell: np.ndarray, axis: np.ndarray, half_angle: float) -> bool
 
 
 def bore_panels(
-    config: SceneConfig, bore: BoreConfig, rho: tuple[float, float], s_range: tuple[float, float]
+    config: SceneConfig,
+    bore: BoreConfig,
+    rho: tuple[float, float],
+    start: float | None,
+    end: float,
 ) -> tuple[Solid, ...]:
     """Sector panels of an annulus around a bore axis.
 
-    ``rho`` (m) is the radial span from the axis; ``s_range`` (m) the axial span measured
-    from the bowl surface at each radius, outwards (``None`` ends are clipped to the bowl).
+    ``rho`` (m) is the radial span from the axis. Axially the panels run from ``start`` to
+    ``end`` (m from the bowl centre along the axis): flat faces, except that a ``start`` of
+    ``None`` follows the bowl's inner surface (where a bore wall meets the bowl).
     """
     frame = bore_frame(bore)
     radius = config.bowl.inner_radius
@@ -406,11 +411,12 @@ def bore_panels(
         r1 = min(rho[1], rho[0] + (rho[1] - rho[0]) * (layer + OVERLAP) / layers)
         for k in range(sectors):
             phis = (2 * math.pi * k / sectors, 2 * math.pi * (k + OVERLAP) / sectors)
+            corners = ((r0, phis[0]), (r1, phis[0]), (r1, phis[1]), (r0, phis[1]))
             ends = []
-            for s_offset in s_range:
+            for s_end in (start, end):
                 ring = []
-                for r, phi in ((r0, phis[0]), (r1, phis[0]), (r1, phis[1]), (r0, phis[1])):
-                    s = math.sqrt(max(0.0, radius**2 - r**2)) + s_offset
+                for r, phi in corners:
+                    s = math.sqrt(max(0.0, radius**2 - r**2)) if s_end is None else s_end
                     ring.append(frame @ np.array([r * math.cos(phi), r * math.sin(phi), s]))
                 ends.append(np.array(ring))
             solids.append(prism(ends[0], ends[1]))
@@ -424,6 +430,7 @@ def build_parts(config: SceneConfig) -> tuple[Part, ...]:
     half_divider = 0.5 * config.divider_plate.thickness
     manway, nozzle, ring = config.manway, config.nozzle, config.nozzle.ring
     r_nozzle = 0.5 * nozzle.bore_diameter
+    seat = bore_outer_end(config, nozzle) - nozzle.length + ring.depth  # ring's bowl-side face
     return (
         Part("bowl", bowl_panels(config)),
         Part(
@@ -447,12 +454,16 @@ def build_parts(config: SceneConfig) -> tuple[Part, ...]:
                 config,
                 nozzle,
                 (r_nozzle - ring.width, r_nozzle + 0.01),
-                (ring.depth, ring.depth + ring.thickness),
+                seat,
+                seat + ring.thickness,
             ),
         ),
     )
 
 
 def _bore_wall(config: SceneConfig, bore: BoreConfig) -> tuple[Solid, ...]:
+    """The wall around a bore: from the bowl's surface to the bore's flat outer end."""
     r = 0.5 * bore.bore_diameter
-    return bore_panels(config, bore, (r, r + bore.wall_thickness), (0.0, bore.length))
+    return bore_panels(
+        config, bore, (r, r + bore.wall_thickness), None, bore_outer_end(config, bore)
+    )
