@@ -5,8 +5,10 @@ SI units throughout (m, rad, s). The public API is re-exported here.
 
 from importlib.metadata import PackageNotFoundError, version
 
+from dampath.config import IKConfig
 from dampath.distances import DistanceEngine, DistanceReport
 from dampath.errors import ConfigError, DampathError, InputError, RobotModelError
+from dampath.qp import StepResult, StepStatus, VelocityIK
 from dampath.robots import KaerotOptions, Limits, Robot, kaerot, to_urdf
 from dampath.scene import Scene
 
@@ -20,12 +22,16 @@ __all__ = [
     "DampathError",
     "DistanceEngine",
     "DistanceReport",
+    "IKConfig",
     "InputError",
     "KaerotOptions",
     "Limits",
     "Robot",
     "RobotModelError",
     "Scene",
+    "StepResult",
+    "StepStatus",
+    "VelocityIK",
     "__version__",
     "kaerot",
     "to_urdf",
