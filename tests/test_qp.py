@@ -307,3 +307,17 @@ def test_backends_agree_on_a_tick_with_an_active_distance(tmp_path, kaerot):
         assert_kkt(result, KKT_TOL[backend])
         assert np.array_equal(result.active, reference.active), backend
         assert np.allclose(result.qdot, reference.qdot, atol=1e-5), backend
+
+
+def test_velocity_limits_bound_every_joint(kaerot):
+    limit = (0.05,) * 8
+    ik = VelocityIK(kaerot, None, config(joint_limits={"velocity": limit}))
+    q = kaerot.neutral()
+    result = ik.step(q, np.array([0.3, 0.0, 0.0, 0.0, 0.0, 0.0]), 1e-3)
+    assert result.status is StepStatus.TASK_RELAXED  # 0.3 m/s needs faster joints
+    assert np.all(np.abs(result.qdot) <= 0.05 + 1e-9)
+    assert np.any(np.isclose(np.abs(result.qdot), 0.05))
+    assert all(i > 16 for i in result.active)
+    assert all(ik.constraint_names[int(i)].endswith(("/-v", "/+v")) for i in result.active)
+    with pytest.raises(dampath.ConfigError, match="joint_limits.velocity' must hold 8 values"):
+        VelocityIK(kaerot, None, config(joint_limits={"velocity": (1.0,)}))
