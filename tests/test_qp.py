@@ -12,7 +12,8 @@ from conftest import CONFIGS
 from dampath.config import IKConfig
 from dampath.distances import DistanceEngine
 from dampath.objective import kinematic_hessian
-from dampath.qp import StepStatus, VelocityIK
+from dampath.qp import VelocityIK
+from dampath.result import StepStatus
 from dampath.scene import Scene
 
 BACKENDS = [s for s in ("daqp", "proxqp", "osqp", "quadprog") if s in qpsolvers.available_solvers]

@@ -8,7 +8,8 @@ from importlib.metadata import PackageNotFoundError, version
 from dampath.config import IKConfig
 from dampath.distances import DistanceEngine, DistanceReport
 from dampath.errors import ConfigError, DampathError, InputError, RobotModelError
-from dampath.qp import StepResult, StepStatus, VelocityIK
+from dampath.qp import VelocityIK
+from dampath.result import StepResult, StepStatus
 from dampath.robots import KaerotOptions, Limits, Robot, kaerot, to_urdf
 from dampath.scene import Scene
 

@@ -18,9 +18,8 @@ other backends, which do not report one through qpsolvers.
 
 from __future__ import annotations
 
-import enum
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import qpsolvers
@@ -29,6 +28,7 @@ from scipy.sparse import csc_matrix
 from dampath.config import IKConfig
 from dampath.errors import ConfigError
 from dampath.problem import TickBuilder, TickProblem
+from dampath.result import StepResult, StepStatus
 from dampath.robots.robot import Robot
 from dampath.scene import Scene
 
@@ -45,35 +45,6 @@ SOLVER_SETTINGS: dict[str, dict[str, float | bool | int]] = {
     },
     "quadprog": {},
 }
-
-
-class StepStatus(enum.StrEnum):
-    SOLVED = "solved"
-    TASK_RELAXED = "task relaxed"
-    INFEASIBLE = "infeasible"
-
-
-@dataclass(frozen=True)
-class StepResult:
-    """One tick's answer.
-
-    ``qdot`` (n,) rad/s and m/s; ``active`` ids of the inequality rows active at the
-    solution and ``multipliers`` their duals z (same order, >= 0); ``status``;
-    ``task_residual`` = |J qdot - b| (m/s, rad/s mixed); ``timings`` per phase (s);
-    ``problem`` the tick's QP as solved, ``duals`` z of all its rows (k,) and
-    ``task_duals`` y of the task rows (6,), in the convention of the module docstring.
-    """
-
-    qdot: np.ndarray
-    active: np.ndarray
-    multipliers: np.ndarray
-    status: StepStatus
-    task_residual: float
-    timings: dict[str, float]
-    problem: TickProblem = field(repr=False)
-    active_names: tuple[str, ...] = ()
-    duals: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
-    task_duals: np.ndarray = field(default_factory=lambda: np.zeros(6), repr=False)
 
 
 @dataclass(frozen=True)
