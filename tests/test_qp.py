@@ -221,7 +221,7 @@ def test_contradictory_rows_stop_the_robot(kaerot):
     problem, _ = ik.builder.build(kaerot.neutral(), np.zeros(6), 1e-3)
     G = np.zeros((2, 8))
     G[0, 3], G[1, 3] = 1.0, -1.0  # qdot_3 <= -1 and qdot_3 >= 1
-    rows = Rows(np.array([1, 2]), ("a", "b"), G, np.array([-1.0, -1.0]))
+    rows = Rows(np.array([1, 2]), ("a", "b"), G, np.array([-1.0, -1.0]), np.array([4, 4]))
     solved = ik.solve(replace(problem, rows=rows))
     assert solved.status is StepStatus.INFEASIBLE and np.array_equal(solved.qdot, np.zeros(8))
 

@@ -1,5 +1,7 @@
 """dampath: constrained velocity inverse kinematics for redundant robot arms.
 
+``dampath.compare`` holds the tick and trajectory comparison of the two methods.
+
 SI units throughout (m, rad, s). The public API is re-exported here.
 """
 
@@ -12,6 +14,7 @@ from dampath.qp import VelocityIK
 from dampath.result import StepResult, StepStatus
 from dampath.robots import KaerotOptions, Limits, Robot, kaerot, to_urdf
 from dampath.scene import Scene
+from dampath.working_set import WorkingSetIK, WorkingSetResult
 
 try:
     __version__ = version("dampath")
@@ -33,6 +36,8 @@ __all__ = [
     "StepResult",
     "StepStatus",
     "VelocityIK",
+    "WorkingSetIK",
+    "WorkingSetResult",
     "__version__",
     "kaerot",
     "to_urdf",

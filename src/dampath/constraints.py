@@ -30,24 +30,33 @@ from dampath.robots.robot import Robot
 
 @dataclass(frozen=True)
 class Rows:
-    """Rows ``G qdot <= h``: ``ids`` (k,), ``names`` (k,), ``G`` (k, n), ``h`` (k,)."""
+    """Rows ``G qdot <= h``: ``ids`` (k,) ascending, ``names`` (k,), ``G`` (k, n), ``h`` (k,).
+
+    ``family`` (k,) groups rows of one physical constraint: the two limits of a joint
+    (family = joint number), the contacts of one monitored pair (``n + 1 + pair``), the
+    velocity limits of a joint (after those). The working-set method exchanges within a
+    family.
+    """
 
     ids: np.ndarray
     names: tuple[str, ...]
     G: np.ndarray
     h: np.ndarray
+    family: np.ndarray
 
     @staticmethod
     def stack(parts: list[Rows], n: int) -> Rows:
         """All rows of ``parts``, in order."""
         parts = [p for p in parts if p.ids.size]
         if not parts:
-            return Rows(np.zeros(0, dtype=int), (), np.zeros((0, n)), np.zeros(0))
+            empty = np.zeros(0, dtype=int)
+            return Rows(empty, (), np.zeros((0, n)), np.zeros(0), empty)
         return Rows(
             np.concatenate([p.ids for p in parts]),
             tuple(name for p in parts for name in p.names),
             np.vstack([p.G for p in parts]),
             np.concatenate([p.h for p in parts]),
+            np.concatenate([p.family for p in parts]),
         )
 
 
@@ -72,22 +81,26 @@ class JointLimits:
         )
         self.G = np.zeros((2 * n, n))
         self.G[np.arange(2 * n), self.index] = self.sign
+        self.family = np.repeat(robot.joint_numbers[order], 2)
 
     def values(self, q: np.ndarray) -> np.ndarray:
         """R_i(q) in id order (rad or m; <= 0 inside the limits)."""
         return self.sign * (q[self.index] - self.bound)
 
     def rows(self, q: np.ndarray, dt: float) -> Rows:
-        return Rows(self.ids, self.names, self.G, -self.gain * self.values(q) / dt)
+        return Rows(self.ids, self.names, self.G, -self.gain * self.values(q) / dt, self.family)
 
 
 class DistanceDampers:
     """``R = d_s - d <= 0`` for every contact of a distance report (``names`` per collision
     pair of the engine, ids from ``first_id``)."""
 
-    def __init__(self, names: tuple[str, ...], first_id: int, safety: float, gain: float) -> None:
+    def __init__(
+        self, names: tuple[str, ...], first_id: int, first_family: int, safety: float, gain: float
+    ) -> None:
         self.names = names
         self.first_id = first_id
+        self.first_family = first_family
         self.safety = safety
         self.gain = gain
 
@@ -99,13 +112,16 @@ class DistanceDampers:
             tuple(self.names[k] for k in pairs),
             -report.rows,
             -self.gain * values / dt,
+            self.first_family + report.contact_group,
         )
 
 
 class VelocityLimits:
     """``|qdot| <= v`` per joint (rad/s or m/s), two rows per joint, ids from ``first_id``."""
 
-    def __init__(self, robot: Robot, velocity: np.ndarray, first_id: int) -> None:
+    def __init__(
+        self, robot: Robot, velocity: np.ndarray, first_id: int, first_family: int
+    ) -> None:
         order = _number_order(robot)
         n = robot.n
         self.ids = first_id + np.arange(2 * n)
@@ -113,6 +129,7 @@ class VelocityLimits:
         self.G = np.zeros((2 * n, n))
         self.G[np.arange(2 * n), np.repeat(order, 2)] = np.tile([-1.0, 1.0], n)
         self.h = np.repeat(np.asarray(velocity, dtype=float)[order], 2)
+        self.family = first_family + np.repeat(robot.joint_numbers[order], 2)
 
     def rows(self) -> Rows:
-        return Rows(self.ids, self.names, self.G, self.h)
+        return Rows(self.ids, self.names, self.G, self.h, self.family)

@@ -90,7 +90,7 @@ class TickBuilder:
         self.limits = JointLimits(self.robot, config.joint_limits.gain)
         self.engine: DistanceEngine | None = None
         self.dampers: DistanceDampers | None = None
-        pairs = 0
+        pairs = monitored = 0
         if scene is not None:
             dist = config.distances
             self.engine = DistanceEngine(
@@ -101,8 +101,11 @@ class TickBuilder:
                 seam_band=dist.seam_band,
             )
             pairs = len(self.engine.pairs.group)
+            monitored = len(self.engine.names)
             pair_names = tuple(self.engine.pair_name(k) for k in range(pairs))
-            self.dampers = DistanceDampers(pair_names, 2 * n + 1, dist.safety_distance, dist.gain)
+            self.dampers = DistanceDampers(
+                pair_names, 2 * n + 1, n + 1, dist.safety_distance, dist.gain
+            )
         self.velocity: VelocityLimits | None = None
         if config.joint_limits.velocity is not None:
             if len(config.joint_limits.velocity) != n:
@@ -111,7 +114,10 @@ class TickBuilder:
                     f"got {list(config.joint_limits.velocity)}"
                 )
             self.velocity = VelocityLimits(
-                self.robot, np.array(config.joint_limits.velocity), 2 * n + pairs + 1
+                self.robot,
+                np.array(config.joint_limits.velocity),
+                2 * n + pairs + 1,
+                n + 1 + monitored,
             )
         self.names = dict(zip(self.limits.ids.tolist(), self.limits.names, strict=True))
         if self.dampers is not None:

@@ -1,0 +1,74 @@
+"""Working-set method against the QP on random KAEROT ticks in the channel head.
+
+Both solve the same tick problem; reports how often they agree and the time of each solve
+(median, p95, p99 in microseconds, and the ratio to the QP, measured in this one run).
+Run with ``make bench`` or ``python benchmarks/bench_methods.py [ticks]``.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).parent))
+
+import dampath  # noqa: E402
+from dampath.compare import compare_tick  # noqa: E402
+from dampath.result import StepStatus  # noqa: E402
+from timing import Timing, report  # noqa: E402
+
+CONFIGS = Path(__file__).resolve().parents[1] / "configs"
+
+
+def random_ticks(robot: dampath.Robot, count: int, seed: int = 5):
+    """Random q (some joints pushed to within 0.1 mrad of a limit), twist and dt."""
+    rng = np.random.default_rng(seed)
+    lo, hi = robot.limits.lower, robot.limits.upper
+    for _ in range(count):
+        q = robot.random_configuration(rng)
+        for k in rng.choice(robot.n, size=rng.integers(0, 3), replace=False):
+            q[k] = hi[k] - 1e-4 if rng.random() < 0.5 else lo[k] + 1e-4
+        yield q, rng.normal(scale=0.2, size=6), 10 ** rng.uniform(-3, -1.5)
+
+
+def main(count: int = 800) -> None:
+    robot = dampath.kaerot()
+    scene = dampath.Scene.from_yaml(CONFIGS / "channel_head.yaml")
+    qp, ws = dampath.VelocityIK(robot, scene), dampath.WorkingSetIK(robot, scene)
+    feasible, agree, worst, sizes = 0, 0, 0.0, {}
+    qp_times, ws_times = [], []
+    for q, xdot, dt in random_ticks(robot, count):
+        problem, _ = qp.builder.build(q, xdot, dt)
+        qp_times.append(_time(lambda: qp.solve(problem)))
+        ws_times.append(_time(lambda: ws.solve(problem, frozenset())))
+        tick = compare_tick(qp, ws, q, xdot, dt)
+        if not tick.feasible:
+            continue
+        feasible += 1
+        sizes[tick.qp_active.size] = sizes.get(tick.qp_active.size, 0) + 1
+        relative = tick.velocity_difference / max(1.0, np.abs(tick.qp_qdot).max())
+        if tick.ws_status is StepStatus.SOLVED and tick.same_set and relative < 1e-8:
+            agree += 1
+        worst = max(worst, relative)
+    print(f"{count} random ticks; the QP's hard problem was feasible in {feasible}")
+    print(f"  active-set sizes among those: {dict(sorted(sizes.items()))}")
+    print(f"  working set solved them with the same set and qdot (rel. 1e-8): {agree}")
+    print(f"  largest velocity difference, relative to max(1, |qdot|): {worst:.2e}")
+    qp_timing = Timing("QP solve (daqp via qpsolvers)", np.array(qp_times))
+    ws_timing = Timing("working-set solve (BASIC)", np.array(ws_times))
+    print(report("per-tick solve time, us", [qp_timing, ws_timing], qp_timing))
+
+
+def _time(call: Callable[[], object]) -> float:
+    """Wall time of one call, microseconds."""
+    start = time.perf_counter_ns()
+    call()
+    return (time.perf_counter_ns() - start) / 1e3
+
+
+if __name__ == "__main__":
+    main(int(sys.argv[1]) if len(sys.argv) > 1 else 800)
