@@ -43,8 +43,8 @@ def main(count: int = 800) -> None:
     qp_times, ws_times = [], []
     for q, xdot, dt in random_ticks(robot, count):
         problem, _ = qp.builder.build(q, xdot, dt)
-        qp_times.append(_time(lambda: qp.solve(problem)))
-        ws_times.append(_time(lambda: ws.solve(problem, frozenset())))
+        qp_times.append(_time(qp.solve, problem))
+        ws_times.append(_time(ws.solve, problem, frozenset()))
         tick = compare_tick(qp, ws, q, xdot, dt)
         if not tick.feasible:
             continue
@@ -63,10 +63,10 @@ def main(count: int = 800) -> None:
     print(report("per-tick solve time, us", [qp_timing, ws_timing], qp_timing))
 
 
-def _time(call: Callable[[], object]) -> float:
+def _time(call: Callable[..., object], *args: object) -> float:
     """Wall time of one call, microseconds."""
     start = time.perf_counter_ns()
-    call()
+    call(*args)
     return (time.perf_counter_ns() - start) / 1e3
 
 
