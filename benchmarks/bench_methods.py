@@ -1,6 +1,7 @@
 """Working-set method against the QP on random KAEROT ticks in the channel head.
 
-Both solve the same tick problem; reports how often they agree and the time of each solve
+Both solve the same tick problem (``dampath.compare.random_ticks``: collision-free q, some
+joints at their limits); reports how often they agree and the time of each solve
 (median, p95, p99 in microseconds, and the ratio to the QP, measured in this one run).
 Run with ``make bench`` or ``python benchmarks/bench_methods.py [ticks]``.
 """
@@ -17,22 +18,11 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).parent))
 
 import dampath  # noqa: E402
-from dampath.compare import compare_tick  # noqa: E402
+from dampath.compare import compare_tick, random_ticks  # noqa: E402
 from dampath.result import StepStatus  # noqa: E402
 from timing import Timing, report  # noqa: E402
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
-
-
-def random_ticks(robot: dampath.Robot, count: int, seed: int = 5):
-    """Random q (some joints pushed to within 0.1 mrad of a limit), twist and dt."""
-    rng = np.random.default_rng(seed)
-    lo, hi = robot.limits.lower, robot.limits.upper
-    for _ in range(count):
-        q = robot.random_configuration(rng)
-        for k in rng.choice(robot.n, size=rng.integers(0, 3), replace=False):
-            q[k] = hi[k] - 1e-4 if rng.random() < 0.5 else lo[k] + 1e-4
-        yield q, rng.normal(scale=0.2, size=6), 10 ** rng.uniform(-3, -1.5)
 
 
 def main(count: int = 800) -> None:
@@ -41,7 +31,7 @@ def main(count: int = 800) -> None:
     qp, ws = dampath.VelocityIK(robot, scene), dampath.WorkingSetIK(robot, scene)
     feasible, agree, worst, sizes = 0, 0, 0.0, {}
     qp_times, ws_times = [], []
-    for q, xdot, dt in random_ticks(robot, count):
+    for q, xdot, dt in random_ticks(qp, count):
         problem, _ = qp.builder.build(q, xdot, dt)
         qp_times.append(_time(qp.solve, problem))
         ws_times.append(_time(ws.solve, problem, frozenset()))

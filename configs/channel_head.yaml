@@ -21,21 +21,21 @@ manway:
   wall_thickness: 0.30      # modelled ring of wall around the bore
 
 nozzle:
-  bore_diameter: 0.737      # 29 in, Westinghouse hot leg
+  bore_diameter: 1.067      # 42 in, CE-type inlet (a 0.75 m dam segment seats on its ring)
   length: 0.60              # estimate
   azimuth: 0.349            # 20 deg; estimate
   elevation: -0.960         # -55 deg; estimate
   wall_thickness: 0.30
   ring:                     # the nozzle-dam seating ring inside the bore; estimates
-    depth: 0.15             # from the bowl surface, along the bore
-    width: 0.04             # radial, inwards from the bore wall
+    depth: 0.0              # its seating face at the bore's mouth
+    width: 0.20             # radial, inwards from the bore wall: the segment's ends rest on it
     thickness: 0.03         # axial
 
-robot:
-  base_offset: 0.65         # robot base on the manway axis, 0.65 m outside its outer end
-  base_roll: 0.0            # rad, about the manway axis
+robot:                      # the KAEROT hangs from the tube sheet, its platform a vertical mast
+  base_xyz: [0.9, -0.3, -0.15]   # m, world; estimate
+  base_rpy: [3.14159265, 0.0, 0.0]  # base z (platform and joint 1 axis) pointing down
   # home configuration, Pinocchio order: [platform (m), joints 1..7 (rad)]
-  home: [0.0, 1.83, 0.04, -1.68, -0.29, -1.19, -1.35, 0.61]
+  home: [0.0, 1.95, 1.63, 1.74, -0.53, -0.94, -1.83, 0.04]
 
 payload: dam_segment.yaml   # the carried nozzle-dam segment, held at the tool frame
 

@@ -104,3 +104,34 @@ def probe_robot(position: np.ndarray, radius: float) -> dampath.Robot:
         pin.GeometryObject("probe", joint, 0, pin.SE3.Identity(), coal.Sphere(radius))
     )
     return dampath.Robot(model, geometry, "tip", name="probe")
+
+
+#: A folded, non-singular arm pose, clear of the manway when the robot stands on its axis.
+MANWAY_HOME = [0.0, 1.83, 0.04, -1.68, -0.29, -1.19, -1.35, 0.61]
+
+
+def manway_scene(tmp_path: Path, offset: float, home=None):
+    """The channel head with the robot standing on the manway axis, ``offset`` (m) outside
+    its outer end, base z (the platform axis) pointing into the bowl."""
+    import math
+
+    import pinocchio as pin
+    import yaml
+
+    from dampath.scene import Scene, bore_frame, bore_outer_end
+
+    data = yaml.safe_load((CONFIGS / "channel_head.yaml").read_text())
+    config = Scene.from_yaml(CONFIGS / "channel_head.yaml").config
+    frame = bore_frame(config.manway)
+    rotation = frame @ np.diag([1.0, -1.0, -1.0])  # z inwards, right-handed
+    position = frame[:, 2] * (bore_outer_end(config, config.manway) + offset)
+    data["robot"] = {
+        "base_xyz": [float(v) for v in position],
+        "base_rpy": [float(v) for v in pin.rpy.matrixToRpy(rotation)],
+        "home": list(MANWAY_HOME if home is None else home),
+    }
+    assert math.isfinite(offset)
+    (tmp_path / "dam_segment.yaml").write_text((CONFIGS / "dam_segment.yaml").read_text())
+    path = tmp_path / "manway_scene.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return Scene.from_yaml(path)

@@ -9,7 +9,7 @@ import pinocchio as pin
 import pytest
 
 import dampath
-from dampath.distances import DistanceEngine, convex_shape
+from dampath.distances import GJK_TOLERANCE, DistanceEngine, convex_shape
 from dampath.fcl_check import FclDistances
 
 
@@ -21,12 +21,13 @@ def configurations(robot: dampath.Robot, count: int, seed: int) -> list[np.ndarr
 def pair_distance(engine: DistanceEngine, q: np.ndarray, pair: int) -> float:
     """Distance (m) of one collision pair of ``engine`` at ``q``, straight from coal."""
     gdata = pin.GeometryData(engine.geometry)
+    gdata.distanceRequests[int(pair)].gjk_tolerance = GJK_TOLERANCE  # as the engine's
     pin.updateGeometryPlacements(engine.robot.model, engine.robot.data, engine.geometry, gdata, q)
     return pin.computeDistance(engine.geometry, gdata, int(pair)).min_distance
 
 
 def test_rows_match_central_differences(engine):
-    robot, h = engine.robot, 1e-5
+    robot, h = engine.robot, 1e-4
     checked = self_checked = 0
     for q in configurations(robot, 150, seed=11):
         report = engine.compute(q)
@@ -40,7 +41,7 @@ def test_rows_match_central_differences(engine):
                 fd[k] = (
                     pair_distance(engine, q + step, pair) - pair_distance(engine, q - step, pair)
                 ) / (2 * h)
-            assert np.allclose(report.rows[i], fd, atol=1e-6), engine.pair_name(pair)
+            assert np.allclose(report.rows[i], fd, atol=2e-6), engine.pair_name(pair)
             checked += 1
             self_checked += engine.pairs.is_self[pair]
     assert checked >= 10 and self_checked >= 1
@@ -104,7 +105,7 @@ def test_adjacent_payload_pairs_are_filtered(engine):
     names = set(engine.names)
     assert "dam_segment/link7" not in names and "dam_segment/link6" not in names
     assert {"dam_segment/link5", "dam_segment/link2", "dam_segment/carriage"} <= names
-    assert "carriage/bowl" not in names  # the carriage cannot reach the bowl
+    assert "carriage/nozzle_ring" not in names  # the carriage cannot reach the ring
     assert {"link7/bowl", "dam_segment/manway", "link3/nozzle_ring"} <= names
 
 

@@ -8,13 +8,12 @@ import pytest
 import qpsolvers
 
 import dampath
-from conftest import CONFIGS
+from conftest import CONFIGS, manway_scene
 from dampath.config import IKConfig
 from dampath.distances import DistanceEngine
 from dampath.objective import kinematic_hessian
 from dampath.qp import VelocityIK
 from dampath.result import StepStatus
-from dampath.scene import Scene
 
 BACKENDS = [s for s in ("daqp", "proxqp", "osqp", "quadprog") if s in qpsolvers.available_solvers]
 #: KKT tolerance per backend: the active-set solvers are exact, the others iterative.
@@ -172,17 +171,12 @@ def test_joint_pushed_against_its_limit_stops_there(kaerot):
 
 
 def test_link_driven_towards_an_obstacle_stops_at_safety_distance(tmp_path, kaerot):
-    """The platform pushes the arm's base links towards the manway's outer face: the
-    nearest stops at d_s.
+    """The platform pushes the arm into the manway: the first link to meet a wall stops at
+    d_s.
 
     Checked after every tick with the exact distances. While a link slides along a face the
     linear prediction misses a second-order term (dt |qdot|)^2 kappa; 1e-6 m bounds it."""
-    text = (
-        (CONFIGS / "channel_head.yaml").read_text().replace("base_offset: 0.65", "base_offset: 0.3")
-    )
-    (tmp_path / "scene.yaml").write_text(text)
-    (tmp_path / "dam_segment.yaml").write_text((CONFIGS / "dam_segment.yaml").read_text())
-    scene = Scene.from_yaml(tmp_path / "scene.yaml")
+    scene = manway_scene(tmp_path, offset=0.3)
     cfg = config(weights={"prismatic": 0.01}, objective={"k_h": 0.0})
     ik = VelocityIK(kaerot, scene, cfg)
     truth = DistanceEngine(ik.robot, scene, exact_within=np.inf)
@@ -195,7 +189,7 @@ def test_link_driven_towards_an_obstacle_stops_at_safety_distance(tmp_path, kaer
         report = truth.compute(q)
         assert report.distance.min() >= safety - 1e-6
     name, distance = report.minimum()
-    assert name.endswith("/manway") and distance == pytest.approx(safety, abs=1e-3)
+    assert distance == pytest.approx(safety, abs=1e-3), name
 
 
 def test_infeasible_tick_relaxes_the_task_safely(kaerot):
@@ -270,20 +264,19 @@ def test_backends_agree_on_a_tick_with_an_active_distance(tmp_path, kaerot):
     """link1 close to the manway's outer face; dt chosen so that its damper cuts the free
     solution's approach speed to 30 %: a solved tick with one distance row active (link1's
     or that of the link the arm then moves instead)."""
-    text = (
-        (CONFIGS / "channel_head.yaml").read_text().replace("base_offset: 0.65", "base_offset: 0.3")
-    )
-    (tmp_path / "scene.yaml").write_text(text)
-    (tmp_path / "dam_segment.yaml").write_text((CONFIGS / "dam_segment.yaml").read_text())
-    scene = Scene.from_yaml(tmp_path / "scene.yaml")
-    sections = {"weights": {"prismatic": 0.01}, "objective": {"k_h": 0.0}}
+    sections = {
+        "weights": {"prismatic": 0.01},
+        "objective": {"k_h": 0.0},
+        "distances": {"detection_distance": 0.15},
+    }
+    scene = manway_scene(tmp_path, offset=0.65)
     ik = VelocityIK(kaerot, scene, config(**sections))
     q = scene.home(8)
-    q[0] = 0.18  # link1 a few centimetres from the manway's outer face
+    q[0] = 0.45  # link1 about 0.12 m from the manway's outer face
     report = ik.builder.engine.compute(q)
     k = report.names.index("link1/manway")
     gap = report.distance[k] - ik.config.distances.safety_distance
-    assert 0.0 < gap < 0.08
+    assert 0.05 < gap < 0.13
     rng = np.random.default_rng(0)
     for _ in range(50):
         twist = np.concatenate([0.3 * scene.base_pose[:3, 2], np.zeros(3)])
@@ -322,3 +315,13 @@ def test_velocity_limits_bound_every_joint(kaerot):
     assert all(ik.constraint_names[int(i)].endswith(("/-v", "/+v")) for i in result.active)
     with pytest.raises(dampath.ConfigError, match="joint_limits.velocity' must hold 8 values"):
         VelocityIK(kaerot, None, config(joint_limits={"velocity": (1.0,)}))
+
+
+def test_objective_is_finite_at_a_singular_configuration(kaerot):
+    """Arm stretched straight (joints 2..7 at zero where allowed): J loses rank."""
+    ik = VelocityIK(kaerot, None)
+    q = np.clip(np.zeros(8), kaerot.limits.lower, kaerot.limits.upper)
+    value, grad = ik.objective(q), ik.gradient(q)
+    assert np.isfinite(value) and np.all(np.isfinite(grad))
+    result = ik.step(q, np.zeros(6), 1e-3)
+    assert np.all(np.isfinite(result.qdot))

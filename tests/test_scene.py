@@ -29,16 +29,25 @@ def test_channel_head_parts_and_robot_base_on_manway_axis(scene):
     names = [part.name for part in scene.parts]
     assert names == ["bowl", "tube_sheet", "divider_plate", "manway", "nozzle", "nozzle_ring"]
     assert all(len(part.solids) > 0 for part in scene.parts)
+    base = scene.base_pose
+    assert np.allclose(base[:3, 3], scene.config.robot.base_xyz)
+    assert np.allclose(base[:3, 2], [0.0, 0.0, -1.0])  # hanging from the tube sheet
+    assert np.allclose(base[:3, :3] @ base[:3, :3].T, np.eye(3))
+    assert np.linalg.det(base[:3, :3]) == pytest.approx(1.0)
+    assert scene.payload.size == (0.75, 0.06, 0.30)
+
+
+def test_manway_placement_helper_puts_the_base_on_the_axis(tmp_path):
+    from conftest import manway_scene
+
+    scene = manway_scene(tmp_path, offset=0.65)
     manway = scene.config.manway
     axis = direction(manway.azimuth, manway.elevation)
     base = scene.base_pose
     assert np.allclose(base[:3, 2], -axis)  # base z points into the bowl along the axis
-    assert np.allclose(np.cross(base[:3, 3], axis), 0.0, atol=1e-12)  # origin on the axis
+    assert np.allclose(np.cross(base[:3, 3], axis), 0.0, atol=1e-9)  # origin on the axis
     outer_end = math.sqrt(1.65**2 - 0.203**2) + 0.40
     assert np.linalg.norm(base[:3, 3]) == pytest.approx(outer_end + 0.65)
-    assert np.allclose(base[:3, :3] @ base[:3, :3].T, np.eye(3))
-    assert np.linalg.det(base[:3, :3]) == pytest.approx(1.0)
-    assert scene.payload.size == (0.30, 0.06, 0.75)
 
 
 def delete(path: str):
@@ -83,7 +92,7 @@ def assign(path: str, value):
             assign("manway.wall_thickness", 0.05),
             r"manway.wall_thickness 0.05 m must be at least 0.\d+ m",
         ),
-        (assign("nozzle.azimuth", -0.5), r"manway and nozzle are 0.\d+ rad apart"),
+        (assign("nozzle.azimuth", -0.1), r"manway and nozzle are 0.\d+ rad apart"),
     ],
 )
 def test_bad_scene_file_gives_one_clear_error(tmp_path, mutate, message):
@@ -184,7 +193,7 @@ def test_penetration_gives_negative_distance_and_normal(scene):
     assert report.distance[k] == pytest.approx(-0.02, abs=1e-9)
     assert np.allclose(report.normal[k], [-1.0, 0.0, 0.0], atol=1e-9)
     # into the bowl wall: depth 0.02 m, normal outwards along the radius
-    radial = direction(0.9, -0.8)
+    radial = direction(1.2, -0.3)  # 99 deg from the manway, 53 deg from the nozzle
     point = radial * (scene.config.bowl.inner_radius - 0.05 + 0.02)
     _, report = probe_distances(scene, point, radius=0.05)
     k = report.names.index("probe/bowl")

@@ -8,7 +8,7 @@ import pytest
 import qpsolvers
 
 import dampath
-from dampath.compare import compare_tick, compare_trajectory
+from dampath.compare import compare_tick, compare_trajectory, random_ticks
 from dampath.config import IKConfig
 from dampath.constraints import Rows
 from dampath.problem import TickProblem
@@ -104,20 +104,10 @@ def test_infeasible_tick_stops_with_a_clear_status():
     assert np.array_equal(result.qdot, np.zeros(3)) and result.iterations <= 50
 
 
-def random_tick(robot, rng):
-    lo, hi = robot.limits.lower, robot.limits.upper
-    q = robot.random_configuration(rng)
-    for k in rng.choice(robot.n, size=rng.integers(0, 3), replace=False):
-        q[k] = hi[k] - 1e-4 if rng.random() < 0.5 else lo[k] + 1e-4
-    return q, rng.normal(scale=0.2, size=6), 10 ** rng.uniform(-3, -1.5)
-
-
 def test_random_kaerot_ticks_agree_whenever_the_qp_is_feasible(scene, kaerot):
     qp, ws = VelocityIK(kaerot, scene), WorkingSetIK(kaerot, scene)
-    rng = np.random.default_rng(5)
     counts = {0: 0, 1: 0, 2: 0}
-    for _ in range(150):
-        q, xdot, dt = random_tick(kaerot, rng)
+    for q, xdot, dt in random_ticks(qp, 150, seed=5):
         tick = compare_tick(qp, ws, q, xdot, dt)
         if not tick.feasible:
             continue
@@ -132,10 +122,10 @@ def test_random_kaerot_ticks_agree_whenever_the_qp_is_feasible(scene, kaerot):
 
 def test_mu_relates_to_the_paper_formula(scene, kaerot):
     ws = WorkingSetIK(kaerot, scene)
-    rng = np.random.default_rng(6)
     checked = 0
-    while checked < 10:
-        q, xdot, dt = random_tick(kaerot, rng)
+    for q, xdot, dt in random_ticks(VelocityIK(kaerot, scene), 200, seed=6):
+        if checked == 10:
+            break
         result = ws.step(q, xdot, dt, working_set=())
         if result.status is not StepStatus.SOLVED or result.working_set.size == 0:
             continue
@@ -147,6 +137,7 @@ def test_mu_relates_to_the_paper_formula(scene, kaerot):
         expected = p.k_h * result.mu_14 - drive[6:]
         assert np.allclose(result.multipliers, expected, rtol=1e-6, atol=1e-6)
         checked += 1
+    assert checked == 10
 
 
 def test_trajectories_agree_when_a_limit_enters_and_leaves(kaerot):

@@ -8,7 +8,7 @@ method (``docs/working_set.md``).
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -169,3 +169,21 @@ def own_divergence(
         q_ws = q_ws + dt * ws.step(q_ws, xdot_d, dt, target).qdot
         divergence[k] = float(np.max(np.abs(q_qp - q_ws)))
     return divergence
+
+
+def random_ticks(
+    qp: VelocityIK, count: int, seed: int = 5
+) -> Iterator[tuple[np.ndarray, np.ndarray, float]]:
+    """``count`` random ticks (q, xdot_d, dt) for comparing the methods: q collision-free
+    in the QP's scene (if any) with up to two joints within 0.1 mrad of a limit, a twist of
+    0.2 m/s or rad/s per component (standard deviation) and dt from 1 to 30 ms."""
+    robot, engine = qp.robot, qp.builder.engine
+    rng = np.random.default_rng(seed)
+    lo, hi = robot.limits.lower, robot.limits.upper
+    for _ in range(count):
+        q = robot.random_configuration(rng)
+        while engine is not None and engine.compute(q).distance.min() < 0.0:
+            q = robot.random_configuration(rng)
+        for k in rng.choice(robot.n, size=rng.integers(0, 3), replace=False):
+            q[k] = hi[k] - 1e-4 if rng.random() < 0.5 else lo[k] + 1e-4
+        yield q, rng.normal(scale=0.2, size=6), float(10 ** rng.uniform(-3, -1.5))

@@ -1,13 +1,14 @@
 """The weight matrix M and the secondary objective H of eq. (17), with its analytic gradient.
 
-    H(q) = w_m / sqrt(det(J J^T)) + c * sum_j 1 / |P_j(q) - P_d(q)|^2
+    H(q) = w_m / sqrt(det(J J^T + eps I)) + c * sum_j 1 / |P_j(q) - P_d(q)|^2
 
 ``J`` is the 6 x n spatial (world) Jacobian of the tool's joint: det(J J^T) does not depend on
 the point or the frame the Jacobian is expressed at (they change J by a unimodular matrix),
-so this is the manipulability of the tool Jacobian. ``P_j`` are chosen points of the arm,
+so this is the manipulability of the tool Jacobian; ``eps = EPSILON`` keeps H and its
+gradient finite at a singularity. ``P_j`` are chosen points of the arm,
 ``P_d`` the centre of the carried payload (m). The gradient (shape ``(n,)``) is exact:
 
-    dH_m/dq_k = -H_m * sum_{r,i} (A^-1 J)[r, i] * dJ[r, i]/dq_k,   A = J J^T,
+    dH_m/dq_k = -H_m * sum_{r,i} (A^-1 J)[r, i] * dJ[r, i]/dq_k,   A = J J^T + eps I,
     d(c / |r|^2)/dq = -2 c / |r|^4 * r^T (J_Pj - J_Pd),            r = P_j - P_d,
 
 with dJ/dq from Pinocchio's kinematic Hessians and J_P the 3 x n point Jacobians.
@@ -22,8 +23,9 @@ from dampath.config import ObjectiveConfig, WeightConfig
 from dampath.errors import ConfigError, RobotModelError
 from dampath.robots.robot import Robot
 
-#: det(J J^T) is floored here so that H and its gradient stay finite at a singularity.
-DET_FLOOR = 1e-12
+#: H uses det(J J^T + EPSILON I): finite, with a finite exact gradient, at a singularity,
+#: and the same as det(J J^T) to 1e-6 relative wherever J's singular values exceed 1.
+EPSILON = 1e-6
 
 
 def weight_matrix(robot: Robot, config: WeightConfig) -> np.ndarray:
@@ -96,9 +98,8 @@ class Objective:
             return 0.0, np.zeros(self.robot.n)
         model, data = self.robot.model, self.robot.data
         jac = pin.getJointJacobian(model, data, self.tool_joint, pin.WORLD)
-        gram = jac @ jac.T
-        det = max(float(np.linalg.det(gram)), DET_FLOOR)
-        value = weight / np.sqrt(det)
+        gram = jac @ jac.T + EPSILON * np.eye(6)
+        value = weight / np.sqrt(float(np.linalg.det(gram)))
         weighted = np.linalg.solve(gram, jac)  # A^-1 J, (6, n)
         hessian = kinematic_hessian(model, data, self.tool_joint)
         return value, -value * np.einsum("ri,rik->k", weighted, hessian)

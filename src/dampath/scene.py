@@ -63,7 +63,7 @@ class BoreConfig(Model):
 class RingConfig(Model):
     """The nozzle-dam seating ring: an annulus inside the nozzle bore."""
 
-    depth: Length
+    depth: Annotated[float, pydantic.Field(ge=0.0, allow_inf_nan=False)]
     width: Length
     thickness: Length
 
@@ -91,15 +91,12 @@ class PayloadConfig(Model):
 
 
 class RobotPlacementConfig(Model):
-    """Where the robot stands: base frame on the manway axis, outside its outer end.
+    """Where the robot stands: the pose of its base frame in the world, ``base_xyz`` (m) and
+    ``base_rpy`` (rad, ``Rz(yaw) Ry(pitch) Rx(roll)``). ``home`` is a configuration
+    (Pinocchio order, m and rad) used to report clearances."""
 
-    ``base_offset`` (m) from the outer end of the manway outwards; the base z axis points
-    into the bowl along the manway axis; ``base_roll`` (rad) turns the base about that axis.
-    ``home`` is a configuration (Pinocchio order, m and rad) used to report clearances.
-    """
-
-    base_offset: float = pydantic.Field(ge=0.0, allow_inf_nan=False)
-    base_roll: Angle = 0.0
+    base_xyz: tuple[float, float, float]
+    base_rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)
     home: tuple[float, ...]
 
 
@@ -273,18 +270,8 @@ def bore_frame(bore: BoreConfig) -> np.ndarray:
 
 
 def robot_base_pose(config: SceneConfig) -> np.ndarray:
-    """4x4 pose of the robot base in {W}: on the manway axis, z pointing into the bowl."""
-    frame = bore_frame(config.manway)
-    outer_end = bore_outer_end(config, config.manway)
-    roll = config.robot.base_roll
-    turn = np.array(
-        [[math.cos(roll), -math.sin(roll), 0], [math.sin(roll), math.cos(roll), 0], [0, 0, 1]]
-    )
-    flip = np.diag([1.0, -1.0, -1.0])  # z inwards, still right-handed
-    pose = np.eye(4)
-    pose[:3, :3] = frame @ flip @ turn
-    pose[:3, 3] = frame[:, 2] * (outer_end + config.robot.base_offset)
-    return pose
+    """4x4 pose of the robot base in {W}."""
+    return pose_from_xyz_rpy(config.robot.base_xyz, config.robot.base_rpy)
 
 
 def prism(inner: np.ndarray, outer: np.ndarray) -> Solid:

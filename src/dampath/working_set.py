@@ -151,7 +151,11 @@ class Basic:
         return violated[np.argsort(-excess[violated])].tolist()
 
     def grow(self, working: list[int], violated: list[int], mu: np.ndarray) -> list[int]:
-        """Add predicted violators while W has room, else exchange the most violated."""
+        """Add predicted violators while W has room. With W full, first release the members
+        that pull away (mu < 0: they make no room for anything); else exchange the most
+        violated."""
+        if len(working) >= self.capacity and np.any(mu < -self.tolerance):
+            return [j for j, m in zip(working, mu, strict=True) if m >= -self.tolerance]
         if len(working) < self.capacity:
             grown = list(working)
             for i in violated:  # most violated first; a row dependent on J_ew adds nothing
