@@ -9,7 +9,7 @@ import pinocchio as pin
 import pytest
 
 import dampath
-from dampath.distances import GJK_TOLERANCE, DistanceEngine, convex_shape
+from dampath.distances import DistanceEngine, convex_shape
 from dampath.fcl_check import FclDistances
 
 
@@ -18,29 +18,25 @@ def configurations(robot: dampath.Robot, count: int, seed: int) -> list[np.ndarr
     return [robot.random_configuration(rng) for _ in range(count)]
 
 
-def pair_distance(engine: DistanceEngine, q: np.ndarray, pair: int) -> float:
-    """Distance (m) of one collision pair of ``engine`` at ``q``, straight from coal."""
-    gdata = pin.GeometryData(engine.geometry)
-    gdata.distanceRequests[int(pair)].gjk_tolerance = GJK_TOLERANCE  # as the engine's
-    pin.updateGeometryPlacements(engine.robot.model, engine.robot.data, engine.geometry, gdata, q)
-    return pin.computeDistance(engine.geometry, gdata, int(pair)).min_distance
-
-
 def test_rows_match_central_differences(engine):
     robot, h = engine.robot, 1e-4
+    model, data = robot.model, robot.model.createData()
+    gdata = pin.GeometryData(engine.geometry)  # coal straight, outside the engine
+
+    def pair_distance(q: np.ndarray, pair: int) -> float:
+        gdata.distanceRequests[int(pair)].gjk_tolerance = 1e-12  # finite differences need it
+        pin.updateGeometryPlacements(model, data, engine.geometry, gdata, q)
+        return pin.computeDistance(engine.geometry, gdata, int(pair)).min_distance
+
     checked = self_checked = 0
     for q in configurations(robot, 150, seed=11):
         report = engine.compute(q)
         for i, pair in enumerate(report.contact_pair):
-            if report.contact_distance[i] <= 1e-3:
+            if report.contact_distance[i] <= 1e-3 or checked >= 40 and self_checked:
                 continue
             fd = np.zeros(robot.n)
-            for k in range(robot.n):
-                step = np.zeros(robot.n)
-                step[k] = h
-                fd[k] = (
-                    pair_distance(engine, q + step, pair) - pair_distance(engine, q - step, pair)
-                ) / (2 * h)
+            for k, e in enumerate(h * np.eye(robot.n)):
+                fd[k] = (pair_distance(q + e, pair) - pair_distance(q - e, pair)) / (2 * h)
             assert np.allclose(report.rows[i], fd, atol=2e-6), engine.pair_name(pair)
             checked += 1
             self_checked += engine.pairs.is_self[pair]

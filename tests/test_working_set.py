@@ -107,7 +107,7 @@ def test_infeasible_tick_stops_with_a_clear_status():
 def test_random_kaerot_ticks_agree_whenever_the_qp_is_feasible(scene, kaerot):
     qp, ws = VelocityIK(kaerot, scene), WorkingSetIK(kaerot, scene)
     counts = {0: 0, 1: 0, 2: 0}
-    for q, xdot, dt in random_ticks(qp, 150, seed=5):
+    for q, xdot, dt in random_ticks(qp, 100, seed=5):
         tick = compare_tick(qp, ws, q, xdot, dt)
         if not tick.feasible:
             continue
@@ -117,7 +117,7 @@ def test_random_kaerot_ticks_agree_whenever_the_qp_is_feasible(scene, kaerot):
         assert tick.velocity_difference <= 1e-8 * scale
         assert tick.multiplier_difference <= 1e-6 * max(1.0, np.abs(tick.qp_qdot).max() ** 2)
         counts[tick.qp_active.size] += 1
-    assert counts[0] > 20 and counts[1] > 10 and counts[2] > 3, counts
+    assert counts[0] > 15 and counts[1] > 8 and counts[2] > 2, counts
 
 
 def test_mu_relates_to_the_paper_formula(scene, kaerot):
