@@ -15,7 +15,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/dampath robot info kaerot
+	$(BIN)/dampath simulate configs/nozzle_dam.yaml --method both --out results
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q

@@ -32,8 +32,10 @@ nozzle:
     thickness: 0.03         # axial
 
 robot:                      # the KAEROT hangs from the tube sheet, its platform a vertical mast
-  base_xyz: [0.9, -0.3, -0.15]   # m, world; estimate
-  base_rpy: [3.14159265, 0.0, 0.0]  # base z (platform and joint 1 axis) pointing down
+  base_xyz: [0.4, -0.1, -0.115]  # m, world; estimate. The carriage (r = 0.1 m) clears the
+                                 # tube sheet by 15 mm at platform 0: inside d_s, so the tube
+                                 # sheet, not the platform's lower limit, stops the retraction
+  base_rpy: [3.14159265, 0.0, -0.07]  # base z (platform and joint 1 axis) pointing down
   # home configuration, Pinocchio order: [platform (m), joints 1..7 (rad)]
   home: [0.0, 1.95, 1.63, 1.74, -0.53, -0.94, -1.83, 0.04]
 

@@ -4,7 +4,7 @@ weights:                 # diagonal weight matrix M of eqs. (12)-(13)
   revolute: 1.0          # s^2/rad^2
   prismatic: 1.0         # s^2/m^2
 objective:               # H of eq. (17)
-  k_h: 1.0               # 1/s
+  k_h: 5.0               # 1/s
   manipulability_weight: 1.0
   potential_weight: 1.0e-4   # m^2, c of c / |P - P_dam|^2
   potential_points:

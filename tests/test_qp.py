@@ -41,8 +41,9 @@ def test_unconstrained_step_is_the_weighted_closed_form(kaerot):
         xdot = rng.normal(scale=0.05, size=6)
         result = ik.step(q, xdot, 1e-3)
         assert result.status is StepStatus.SOLVED and result.active.size == 0
+        k_h = ik.config.objective.k_h
         expected = weighted_closed_form(
-            kaerot.jacobian(q), np.diag(weights), xdot, ik.gradient(q), 1.0
+            kaerot.jacobian(q), np.diag(weights), xdot, ik.gradient(q), k_h
         )
         assert np.allclose(result.qdot, expected, atol=1e-9, rtol=0)
 

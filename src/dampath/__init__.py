@@ -13,6 +13,7 @@ from dampath.errors import ConfigError, DampathError, InputError, RobotModelErro
 from dampath.qp import VelocityIK
 from dampath.result import StepResult, StepStatus
 from dampath.robots import KaerotOptions, Limits, Robot, kaerot, to_urdf
+from dampath.scenario import Scenario
 from dampath.scene import Scene
 from dampath.working_set import WorkingSetIK, WorkingSetResult
 
@@ -32,6 +33,7 @@ __all__ = [
     "Limits",
     "Robot",
     "RobotModelError",
+    "Scenario",
     "Scene",
     "StepResult",
     "StepStatus",

@@ -8,13 +8,20 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 
 import numpy as np
+from tqdm import tqdm
 
 import dampath
+from dampath import plots
 from dampath.distances import DistanceEngine
-from dampath.errors import DampathError, RobotModelError
+from dampath.errors import DampathError, RobotModelError, ScenarioError
+from dampath.qp import VelocityIK
+from dampath.results import judge, summarize, write
 from dampath.robots import Robot, kaerot, to_kaerot_notation, to_urdf
+from dampath.scenario import Scenario, StartReport, make_solver, optimal_start
+from dampath.scenario import simulate as scenario_simulate
 from dampath.scene import Scene
 
 BUILTIN_ROBOTS = {"kaerot": kaerot}
@@ -94,6 +101,103 @@ def scene_check(path: str, robot_spec: str) -> tuple[str, bool]:
     return "\n".join(lines), free
 
 
+def simulate(args: argparse.Namespace) -> tuple[str, int]:
+    """Run the scenario; write the result files; the summary table and the exit code."""
+    scenario = Scenario.from_yaml(args.config)
+    methods = ["qp", "working-set"] if args.method == "both" else [args.method]
+    solvers = {m: make_solver(scenario, m, args.solver) for m in ("qp", "working-set")}
+    start = optimal_start(scenario, solvers["qp"], solvers["working-set"])
+    check_start(start, solvers["qp"], scenario)
+    runs = []
+    for method in methods:
+        shadow = solvers["working-set"] if method == "qp" and args.method == "both" else None
+        with tqdm(total=scenario.ticks, desc=method, disable=args.quiet, file=sys.stderr) as bar:
+            run = scenario_simulate(
+                scenario, solvers[method], start, shadow, lambda _: bar.update()
+            )
+        runs.append(run)
+    robot = solvers["qp"].robot
+    verdicts = [judge(run, robot, scenario) for run in runs]
+    summary = summarize(runs, verdicts, start, scenario)
+    out = Path(args.out)
+    write(out, runs, summary, robot)
+    safety = scenario.ik_config.distances.safety_distance
+    plots.all_figures(runs, robot, solvers["qp"].constraint_names, safety, out)
+    table = summary_table(summary)
+    failed = [
+        f"{run.method}: {v.first_problem()}"
+        for run, v in zip(runs, verdicts, strict=True)
+        if not v.ok
+    ]
+    if failed:
+        return table + "\n" + "\n".join(f"dampath: task not followed: {f}" for f in failed), 1
+    return table, 0
+
+
+def check_start(start: StartReport, qp: VelocityIK, scenario: Scenario) -> None:
+    """The start must be reachable and free of collision, else one clear error."""
+    tolerances = scenario.config.tolerances
+    if start.clearance < 0.0:
+        raise ScenarioError(
+            f"start pose in collision: clearance {start.clearance:.4f} m after START"
+        )
+    if (
+        start.position_error > tolerances.position
+        or start.orientation_error > tolerances.orientation
+    ):
+        raise ScenarioError(
+            f"start pose not reached from start.seed: error {start.position_error:.4f} m, "
+            f"{start.orientation_error:.4f} rad"
+        )
+
+
+def summary_table(summary: dict) -> str:
+    """The summary as a readable table."""
+    rows = [
+        ("ticks", f"{summary['ticks']} at {summary['rate_hz']:g} Hz ({summary['duration_s']:g} s)")
+    ]
+    start = summary["start"]
+    rows += [
+        ("start: W(0)", str(start["working_set"]) or "[]"),
+        ("start: conditions (7) (8) (10)", "hold" if start["conditions_hold"] else "do NOT hold"),
+        ("start: |Z_w grad H|", f"{start['projected_gradient']:.2e}"),
+        ("start: reduced Hessian min eig", f"{start['second_order_min_eigenvalue']:.3e}"),
+    ]
+    for method, m in summary["methods"].items():
+        rows += [
+            (f"{method}: max position error", f"{m['max_position_error_m'] * 1e3:.4f} mm"),
+            (
+                f"{method}: max orientation error",
+                f"{np.rad2deg(m['max_orientation_error_rad']):.5f} deg",
+            ),
+            (f"{method}: min clearance", f"{m['min_clearance_m'] * 1e3:.1f} mm"),
+            (
+                f"{method}: limit violations / collisions",
+                f"{m['joint_limit_violations']} / {m['collisions']}",
+            ),
+            (f"{method}: working-set transitions", _sets(m["working_set_transitions"])),
+            (
+                f"{method}: tick median / p95",
+                f"{m['tick_time_us']['median']:.0f} / {m['tick_time_us']['p95']:.0f} us",
+            ),
+        ]
+    if "agreement" in summary:
+        a = summary["agreement"]
+        rows += [
+            ("agreement: same active set", f"{100 * a['fraction_same_sets']:.2f} % of ticks"),
+            ("agreement: max |qdot_QP - qdot_WS|", f"{a['max_velocity_difference']:.2e}"),
+            ("agreement: max |q_QP - q_WS|", f"{a['max_divergence']:.2e}"),
+        ]
+    rows.append(("verdict", "ok" if summary["ok"] else "FAILED"))
+    width = max(len(k) for k, _ in rows)
+    return "\n".join(f"{k:<{width}}  {v}" for k, v in rows)
+
+
+def _sets(sequence: list[list[int]]) -> str:
+    text = " -> ".join("(" + ",".join(map(str, s)) + ")" for s in sequence)
+    return text if len(text) < 200 else text[:197] + "..."
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="dampath", description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=f"dampath {dampath.__version__}")
@@ -109,6 +213,12 @@ def build_parser() -> argparse.ArgumentParser:
     check = scene_commands.add_parser("check", help="validate; print parts and home clearance")
     check.add_argument("path", help="scene YAML file, e.g. configs/channel_head.yaml")
     check.add_argument("--robot", default="kaerot", help="built-in robot (default: kaerot)")
+    run = commands.add_parser("simulate", help="run a scenario; write results and figures")
+    run.add_argument("config", help="scenario YAML file, e.g. configs/nozzle_dam.yaml")
+    run.add_argument("--method", choices=("qp", "working-set", "both"), default="qp")
+    run.add_argument("--solver", choices=("daqp", "proxqp", "osqp", "quadprog"), help="QP backend")
+    run.add_argument("--out", default="results", help="output folder (default: results)")
+    run.add_argument("--quiet", action="store_true", help="no progress bar")
     return parser
 
 
@@ -121,6 +231,8 @@ def run(args: argparse.Namespace) -> tuple[str, int]:
     if args.command == "scene":
         text, free = scene_check(args.path, args.robot)
         return text, 0 if free else 1
+    if args.command == "simulate":
+        return simulate(args)
     raise AssertionError(f"unhandled command {args.command}")  # argparse rejects others
 
 

@@ -91,7 +91,7 @@ class ObjectiveConfig(Model):
     """H of eq. (17) and its gain: ``k_h`` (1/s, scales grad H in the QP's linear term),
     the weight of 1/sqrt(det(J J^T)), and ``potential_weight`` c (m^2) of c / |P - P_dam|^2."""
 
-    k_h: NonNegative = 1.0
+    k_h: NonNegative = 5.0
     manipulability_weight: NonNegative = 1.0
     potential_weight: NonNegative = 1e-4
     potential_points: tuple[PotentialPoint, ...] = (

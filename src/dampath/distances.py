@@ -425,3 +425,20 @@ class DistanceEngine:
         first = np.ones(order.size, dtype=bool)
         first[1:] = groups[order][1:] != groups[order][:-1]
         return active[order[first]]
+
+
+def payload_clearance(scene: Scene, pose: np.ndarray) -> tuple[str, float]:
+    """The scene part nearest to the payload box held at tool pose ``pose`` (4x4, world),
+    and the signed distance (m): negative when the payload would be inside it."""
+    box = coal.Box(*scene.payload.size)
+    placed = pose @ scene.payload.placement()
+    transform = coal.Transform3s(placed[:3, :3], placed[:3, 3])
+    request, identity = coal.DistanceRequest(), coal.Transform3s()
+    best = ("", np.inf)
+    for part in scene.parts:
+        for solid in part.solids:
+            result = coal.DistanceResult()
+            distance = coal.distance(box, transform, convex_shape(solid), identity, request, result)
+            if distance < best[1]:
+                best = (part.name, float(distance))
+    return best

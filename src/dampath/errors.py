@@ -25,6 +25,10 @@ class RobotModelError(DampathError, ValueError):
     """A robot model cannot be used (unsupported joint, unknown frame, ...)."""
 
 
+class ScenarioError(DampathError):
+    """A scenario cannot be run as configured (start pose unreachable or in collision)."""
+
+
 def as_vector(name: str, value: object, size: int) -> np.ndarray:
     """Return ``value`` as a finite float vector of shape ``(size,)`` or raise InputError."""
     try:

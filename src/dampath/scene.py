@@ -234,6 +234,37 @@ class Scene:
             )
         return home
 
+    def frame(self, name: str) -> np.ndarray:
+        """4x4 pose in {W} of a named frame: ``world``; ``manway`` or ``nozzle``: origin at
+        the centre of the bore's mouth on the bowl, z along its axis outwards, x horizontal
+        (``z_world x z``)."""
+        if name == "world":
+            return np.eye(4)
+        if name not in ("manway", "nozzle"):
+            raise ConfigError(f"frame {name!r} is not one of world, manway, nozzle")
+        bore: BoreConfig = getattr(self.config, name)
+        pose = np.eye(4)
+        pose[:3, :3] = bore_frame(bore)
+        pose[:3, 3] = pose[:3, 2] * bore_mouth(self.config, bore)
+        return pose
+
+    def inside(self, point: np.ndarray) -> bool:
+        """True when ``point`` (m, world) is in the channel head's free space: inside the
+        working half of the bowl, or inside one of the bores."""
+        point = np.asarray(point, dtype=float)
+        radius, half = self.config.bowl.inner_radius, 0.5 * self.config.divider_plate.thickness
+        if np.linalg.norm(point) < radius and point[2] < 0.0 and point[0] > half:
+            return True
+        for bore in (self.config.manway, self.config.nozzle):
+            axis = bore_frame(bore)[:, 2]
+            along = float(point @ axis)
+            radial = float(np.linalg.norm(point - along * axis))
+            if radial < 0.5 * bore.bore_diameter and 0.0 < along < bore_outer_end(
+                self.config, bore
+            ):
+                return True
+        return False
+
     def part(self, name: str) -> Part:
         for part in self.parts:
             if part.name == name:
@@ -317,10 +348,15 @@ def bowl_cell_step(config: SceneConfig) -> float:
     )
 
 
+def bore_mouth(config: SceneConfig, bore: BoreConfig) -> float:
+    """Distance (m) from the bowl centre, along the axis, of a bore's mouth on the bowl
+    (where its wall meets the bowl's inner surface)."""
+    return math.sqrt(config.bowl.inner_radius**2 - (0.5 * bore.bore_diameter) ** 2)
+
+
 def bore_outer_end(config: SceneConfig, bore: BoreConfig) -> float:
     """Distance (m) from the bowl centre, along the axis, of a bore's outer end."""
-    r = 0.5 * bore.bore_diameter
-    return math.sqrt(config.bowl.inner_radius**2 - r**2) + bore.length
+    return bore_mouth(config, bore) + bore.length
 
 
 def bowl_panels(config: SceneConfig) -> tuple[Solid, ...]:
@@ -417,7 +453,7 @@ def build_parts(config: SceneConfig) -> tuple[Part, ...]:
     half_divider = 0.5 * config.divider_plate.thickness
     manway, nozzle, ring = config.manway, config.nozzle, config.nozzle.ring
     r_nozzle = 0.5 * nozzle.bore_diameter
-    seat = bore_outer_end(config, nozzle) - nozzle.length + ring.depth  # ring's bowl-side face
+    seat = bore_mouth(config, nozzle) + ring.depth  # the ring's bowl-side (seating) face
     return (
         Part("bowl", bowl_panels(config)),
         Part(

@@ -1,0 +1,102 @@
+"""Figures of a simulated run, from its :class:`~dampath.scenario.Run` data (PNG files).
+
+- ``joints.png`` (the paper's Fig. 4): every joint's trajectory with its limits;
+- ``working_set.png`` (Fig. 5): the active rows over time and their multipliers;
+- ``clearance.png``: the smallest distance to each scene part over time, with d_s.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")  # files only, no display
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from dampath.robots.robot import Robot  # noqa: E402
+from dampath.scenario import Run  # noqa: E402
+
+STYLES = {"qp": "-", "working-set": "--"}
+
+
+def joints(runs: list[Run], robot: Robot, path: Path) -> None:
+    """One panel per joint (paper numbering), rad or m, limits dashed red."""
+    order = np.argsort(robot.joint_numbers)
+    fig, axes = plt.subplots(4, 2, figsize=(11, 10), sharex=True)
+    for ax, k in zip(axes.ravel(), order, strict=True):
+        unit = "m" if robot.is_prismatic[k] else "rad"
+        for run in runs:
+            times = np.concatenate([[0.0], run.times])
+            ax.plot(times, run.q[:, k], STYLES[run.method], label=run.method)
+        for bound in (robot.limits.lower[k], robot.limits.upper[k]):
+            ax.axhline(bound, color="tab:red", linestyle=":", linewidth=1)
+        ax.set_title(f"joint {robot.joint_numbers[k]} ({robot.joint_names[k]})", fontsize=9)
+        ax.set_ylabel(unit)
+    axes[0, 0].legend(fontsize=8)
+    for ax in axes[-1]:
+        ax.set_xlabel("time (s)")
+    fig.suptitle("Joint trajectories and limits")
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def working_set(runs: list[Run], names: dict[int, str], path: Path) -> None:
+    """Top: the ids active at each tick; bottom: their multipliers (the QP's z, mu_W)."""
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(11, 7), sharex=True)
+    ids = sorted({i for run in runs for tick in run.active for i in tick})
+    row = {i: r for r, i in enumerate(ids)}
+    for run in runs:
+        points = [
+            (t, row[i], m)
+            for t, a, mu in zip(run.times, run.active, run.multipliers, strict=True)
+            for i, m in zip(a, mu, strict=True)
+        ]
+        if not points:
+            continue
+        t, r, m = (np.array(v) for v in zip(*points, strict=True))
+        top.scatter(t, r, s=4, marker="|" if run.method == "qp" else "_", label=run.method)
+        for i in ids:
+            pick = r == row[i]
+            bottom.plot(t[pick], m[pick], ".", markersize=2, label=f"{run.method}: {i}")
+    top.set_yticks(range(len(ids)), [f"{i} {names.get(i, '')}" for i in ids], fontsize=7)
+    top.set_title("Working set (active rows; ids 1..16 are the joint limits of eq. 16)")
+    top.legend(fontsize=8)
+    bottom.set_ylabel("multiplier")
+    bottom.set_xlabel("time (s)")
+    bottom.set_title("Lagrange multipliers of the active rows (>= 0 holds the row)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def clearance(runs: list[Run], safety: float, path: Path) -> None:
+    """Smallest distance (m) per scene part over time (one colour per part, one line style
+    per method), d_s dotted."""
+    fig, ax = plt.subplots(figsize=(11, 5))
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for run in runs:
+        for k, (part, values) in enumerate(run.clearance_by_part.items()):
+            label = part if run is runs[0] else None
+            color = colors[k % len(colors)]
+            ax.plot(run.times, values, STYLES[run.method], color=color, label=label)
+    ax.axhline(safety, color="black", linestyle=":", label="safety distance d_s")
+    ax.set_ylim(0.0, 0.6)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("clearance (m)")
+    methods = ", ".join(f"{r.method} '{STYLES[r.method]}'" for r in runs)
+    ax.set_title(f"Smallest distance to each scene part ({methods}; cut at 0.6 m)")
+    ax.legend(fontsize=7, ncol=4)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def all_figures(
+    runs: list[Run], robot: Robot, names: dict[int, str], safety: float, out: Path
+) -> None:
+    joints(runs, robot, out / "joints.png")
+    working_set(runs, names, out / "working_set.png")
+    clearance(runs, safety, out / "clearance.png")

@@ -1,0 +1,185 @@
+"""The checks of a simulated run and its result files: trajectory.csv, trajectory.npz and
+summary.json (the figures are :mod:`dampath.plots`')."""
+
+from __future__ import annotations
+
+import csv
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from dampath.robots.robot import Robot
+from dampath.scenario import Run, Scenario, StartReport
+
+#: A joint counts as past its limit beyond this (rad or m): the solvers' own precision.
+LIMIT_TOLERANCE = 1e-9
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """What went wrong in a run, if anything: each list holds (tick, time s, what)."""
+
+    tracking: list[tuple[int, float, str]]
+    limits: list[tuple[int, float, str]]
+    collisions: list[tuple[int, float, str]]
+    unsolved: list[tuple[int, float, str]]
+
+    @property
+    def ok(self) -> bool:
+        return not (self.tracking or self.limits or self.collisions or self.unsolved)
+
+    def first_problem(self) -> str:
+        """One line naming the first failure, for the command line."""
+        for kind, items in (
+            ("collision", self.collisions),
+            ("joint-limit violation", self.limits),
+            ("unsolved tick", self.unsolved),
+            ("tracking error", self.tracking),
+        ):
+            if items:
+                tick, t, what = items[0]
+                return f"{kind} at tick {tick} (t = {t:.3f} s): {what} ({len(items)} ticks)"
+        return "no problem"
+
+
+def judge(run: Run, robot: Robot, scenario: Scenario) -> Verdict:
+    """Check every tick: limits and clearance at the new configuration (real geometry),
+    tool error against the path, the solver's status."""
+    tol = scenario.config.tolerances
+    lo, hi = robot.limits.lower - LIMIT_TOLERANCE, robot.limits.upper + LIMIT_TOLERANCE
+    tracking, limits, collisions, unsolved = [], [], [], []
+    for k, t in enumerate(run.times):
+        q = run.q[k + 1]
+        outside = np.flatnonzero((q < lo) | (q > hi))
+        if outside.size:
+            names = ", ".join(robot.joint_names[j] for j in outside)
+            limits.append((k, float(t), f"{names} past its limit"))
+        if run.clearance[k] < 0.0:
+            collisions.append((k, float(t), f"penetration {-run.clearance[k]:.4f} m"))
+        if run.position_error[k] > tol.position or run.orientation_error[k] > tol.orientation:
+            what = f"{run.position_error[k]:.2e} m, {run.orientation_error[k]:.2e} rad"
+            tracking.append((k, float(t), what))
+        if run.status[k] != "solved":
+            unsolved.append((k, float(t), run.status[k]))
+    return Verdict(tracking, limits, collisions, unsolved)
+
+
+def transitions(run: Run) -> list[list[int]]:
+    """The sequence of distinct active sets, like the paper's (0,0) -> (8,0) -> (8,16)."""
+    sequence: list[list[int]] = []
+    for ids in run.active:
+        if not sequence or sequence[-1] != list(ids):
+            sequence.append(list(ids))
+    return sequence
+
+
+def summarize(
+    runs: list[Run], verdicts: list[Verdict], start: StartReport, scenario: Scenario
+) -> dict:
+    """The summary.json content: the worst figures over the runs, then per method."""
+
+    def per_method(run: Run, verdict: Verdict) -> dict:
+        tick_us = 1e6 * run.tick_time
+        return {
+            "ticks": len(run.times),
+            "max_position_error_m": float(run.position_error.max()),
+            "max_orientation_error_rad": float(run.orientation_error.max()),
+            "min_clearance_m": float(run.clearance.min()),
+            "joint_limit_violations": len(verdict.limits),
+            "collisions": len(verdict.collisions),
+            "unsolved_ticks": len(verdict.unsolved),
+            "working_set_transitions": transitions(run),
+            "tick_time_us": {
+                "median": float(np.median(tick_us)),
+                "p95": float(np.percentile(tick_us, 95)),
+                "p99": float(np.percentile(tick_us, 99)),
+            },
+            "ok": verdict.ok,
+            "first_problem": None if verdict.ok else verdict.first_problem(),
+        }
+
+    methods = {run.method: per_method(run, v) for run, v in zip(runs, verdicts, strict=True)}
+    worst = list(methods.values())
+    summary = {
+        "scenario": str(scenario.source),
+        "ticks": scenario.ticks,
+        "duration_s": scenario.path.duration,
+        "rate_hz": scenario.config.rate_hz,
+        "max_position_error_m": max(m["max_position_error_m"] for m in worst),
+        "max_orientation_error_rad": max(m["max_orientation_error_rad"] for m in worst),
+        "min_clearance_m": min(m["min_clearance_m"] for m in worst),
+        "joint_limit_violations": sum(m["joint_limit_violations"] for m in worst),
+        "collisions": sum(m["collisions"] for m in worst),
+        "working_set_transitions": worst[0]["working_set_transitions"],
+        "ok": all(m["ok"] for m in worst),
+        "start": {
+            "q": start.q.tolist(),
+            "working_set": list(start.working_set),
+            "position_error_m": start.position_error,
+            "orientation_error_rad": start.orientation_error,
+            "boundary_residual": start.boundary_residual,
+            "projected_gradient": start.projected_gradient,
+            "multipliers": list(start.multipliers),
+            "second_order_min_eigenvalue": start.second_order,
+            "clearance_m": start.clearance,
+            "conditions_hold": start.conditions_hold(),
+        },
+        "methods": methods,
+    }
+    qp = next((r for r in runs if r.method == "qp"), None)
+    ws = next((r for r in runs if r.method == "working-set"), None)
+    if qp is not None and ws is not None and qp.agreement:
+        summary["agreement"] = {
+            "fraction_same_sets": float(np.mean(qp.agreement["same_set"])),
+            "max_velocity_difference": float(qp.agreement["velocity_difference"].max()),
+            "max_divergence": float(np.abs(qp.q - ws.q).max()),
+        }
+    return summary
+
+
+def write(out: Path, runs: list[Run], summary: dict, robot: Robot) -> None:
+    """trajectory.csv (one row per tick and method), trajectory.npz, summary.json."""
+    out.mkdir(parents=True, exist_ok=True)
+    names = robot.joint_names
+    with open(out / "trajectory.csv", "w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(
+            ["method", "time_s"]
+            + [f"q_{n}" for n in names]
+            + [f"qdot_{n}" for n in names]
+            + ["position_error_m", "orientation_error_rad", "min_clearance_m", "status"]
+            + ["active_ids", "multipliers"]
+        )
+        for run in runs:
+            for k, t in enumerate(run.times):
+                writer.writerow(
+                    [run.method, f"{t:.6f}"]
+                    + [repr(float(v)) for v in run.q[k + 1]]
+                    + [repr(float(v)) for v in run.qdot[k]]
+                    + [repr(float(run.position_error[k])), repr(float(run.orientation_error[k]))]
+                    + [repr(float(run.clearance[k])), run.status[k]]
+                    + [" ".join(map(str, run.active[k])), " ".join(map(repr, run.multipliers[k]))]
+                )
+    arrays = {}
+    for run in runs:
+        key = run.method.replace("-", "_")
+        arrays |= {
+            f"{key}_time": run.times,
+            f"{key}_q": run.q,
+            f"{key}_qdot": run.qdot,
+            f"{key}_position_error": run.position_error,
+            f"{key}_orientation_error": run.orientation_error,
+            f"{key}_clearance": run.clearance,
+        } | {f"{key}_clearance_{p}": v for p, v in run.clearance_by_part.items()}
+    np.savez(out / "trajectory.npz", **arrays)
+    text = json.dumps(summary, indent=2, allow_nan=False, default=_plain)
+    (out / "summary.json").write_text(text + "\n")
+
+
+def _plain(value: object) -> object:
+    """numpy scalars as Python numbers (json.dumps calls this for unknown types)."""
+    if isinstance(value, np.generic):
+        return value.item()
+    raise TypeError(f"cannot write {type(value).__name__} to JSON")

@@ -1,0 +1,191 @@
+"""The nozzle-dam scenario: the tool path, START, the simulation with both methods, the result
+files and the one-line errors of the command line."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import shutil
+
+import numpy as np
+import pytest
+import yaml
+
+import dampath
+from conftest import CONFIGS
+from dampath.cli import main
+from dampath.scenario import Scenario, ToolPath, make_solver, optimal_start
+
+
+def scenario_copy(tmp_path, **changes) -> str:
+    """The shipped scenario, its scene and IK files copied to tmp_path, top-level keys
+    changed."""
+    for name in ("channel_head.yaml", "dam_segment.yaml", "ik.yaml"):
+        shutil.copy(CONFIGS / name, tmp_path / name)
+    data = yaml.safe_load((CONFIGS / "nozzle_dam.yaml").read_text())
+    data.update(changes)
+    path = tmp_path / "scenario.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return str(path)
+
+
+def test_tool_path_passes_the_waypoints_at_rest_and_its_twist_is_the_derivative():
+    scenario = Scenario.from_yaml(CONFIGS / "nozzle_dam.yaml")
+    path = scenario.path
+    for pose, t in zip(path.poses, path.times, strict=True):
+        at, twist = path.at(float(t))
+        assert np.allclose(at, pose, atol=1e-12) and np.allclose(twist, 0.0, atol=1e-12)
+    h = 1e-6
+    for t in np.linspace(0.05, path.duration - 0.05, 23):
+        (a, _), (b, _) = path.at(t - h), path.at(t + h)
+        _, twist = path.at(t)
+        v = (b[:3, 3] - a[:3, 3]) / (2 * h)
+        w = (b[:3, :3] - a[:3, :3]) / (2 * h) @ path.at(t)[0][:3, :3].T
+        assert np.allclose(twist[:3], v, atol=1e-6)
+        assert np.allclose(twist[3:], [w[2, 1], w[0, 2], w[1, 0]], atol=1e-6)
+
+
+def test_straight_segment_between_two_poses():
+    a, b = np.eye(4), np.eye(4)
+    b[:3, 3] = [1.0, 0.0, 0.0]
+    path = ToolPath([a, b], [0.0, 2.0])
+    pose, twist = path.at(1.0)
+    assert pose[0, 3] == pytest.approx(0.5) and twist[0] == pytest.approx(30 / 16 / 2)
+
+
+@pytest.fixture(scope="module")
+def start_report():
+    scenario = Scenario.from_yaml(CONFIGS / "nozzle_dam.yaml")
+    qp, ws = make_solver(scenario, "qp", None), make_solver(scenario, "working-set", None)
+    return scenario, qp, optimal_start(scenario, qp, ws)
+
+
+def test_optimal_start_satisfies_first_and_second_order_conditions(start_report):
+    scenario, qp, start = start_report
+    assert start.settled and start.conditions_hold()
+    assert start.position_error < 1e-6 and start.orientation_error < 1e-6
+    assert start.projected_gradient < 1e-5 and start.second_order > 0.0
+    assert all(m > 0 for m in start.multipliers) and start.working_set
+    assert start.clearance > 0.0
+    # the seed itself was not optimal: START moved it and lowered H
+    seed = np.array(scenario.config.start.seed)
+    assert qp.objective(start.q) < qp.objective(seed)
+
+
+@pytest.fixture(scope="module")
+def full_run(tmp_path_factory):
+    """The shipped scenario, both methods, at 1 kHz, once for the tests below."""
+    out = tmp_path_factory.mktemp("results")
+    config = str(CONFIGS / "nozzle_dam.yaml")
+    code = main(["simulate", config, "--method", "both", "--out", str(out), "--quiet"])
+    return code, out, json.loads((out / "summary.json").read_text())
+
+
+def test_default_scenario_follows_the_path_safely_with_both_methods(full_run):
+    code, _, summary = full_run
+    assert code == 0 and summary["ok"]
+    assert summary["collisions"] == 0 and summary["joint_limit_violations"] == 0
+    assert summary["max_position_error_m"] < 1e-3
+    assert summary["max_orientation_error_rad"] < math.radians(0.1)
+    assert summary["min_clearance_m"] >= 0.02 - 1e-6  # d_s
+    for method in ("qp", "working-set"):
+        ids = {i for s in summary["methods"][method]["working_set_transitions"] for i in s}
+        assert any(i <= 16 for i in ids) and any(i > 16 for i in ids), ids
+    agreement = summary["agreement"]
+    assert agreement["fraction_same_sets"] == 1.0
+    assert agreement["max_velocity_difference"] < 1e-8 and agreement["max_divergence"] < 1e-8
+
+
+def test_result_files_hold_what_the_summary_says(full_run):
+    _, out, summary = full_run
+    with open(out / "trajectory.csv") as handle:
+        rows = list(csv.DictReader(handle))
+    for method in ("qp", "working-set"):
+        mine = [r for r in rows if r["method"] == method]
+        assert len(mine) == summary["ticks"]
+        clearance = min(float(r["min_clearance_m"]) for r in mine)
+        assert clearance == summary["methods"][method]["min_clearance_m"]
+        error = max(float(r["position_error_m"]) for r in mine)
+        assert error == summary["methods"][method]["max_position_error_m"]
+        sets = []
+        for r in mine:
+            ids = [int(i) for i in r["active_ids"].split()]
+            if not sets or sets[-1] != ids:
+                sets.append(ids)
+        assert sets == summary["methods"][method]["working_set_transitions"]
+    arrays = np.load(out / "trajectory.npz")
+    assert arrays["qp_q"].shape == (summary["ticks"] + 1, 8)
+    assert float(arrays["qp_clearance"].min()) == summary["methods"]["qp"]["min_clearance_m"]
+    assert np.allclose(arrays["qp_q"][0], summary["start"]["q"])
+    for name in ("joints.png", "working_set.png", "clearance.png"):
+        assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_short_scenario_runs_with_each_method(tmp_path):
+    """The same path at 50 Hz (400 ticks): coarse tracking, but safe."""
+    config = scenario_copy(tmp_path, rate_hz=50)
+    for method in ("qp", "working-set"):
+        out = tmp_path / method
+        main(["simulate", config, "--method", method, "--out", str(out), "--quiet"])
+        summary = json.loads((out / "summary.json").read_text())
+        assert summary["ticks"] == 400
+        assert summary["collisions"] == 0 and summary["joint_limit_violations"] == 0
+
+
+def run_cli(capsys, *argv):
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+@pytest.mark.parametrize(
+    ("changes", "message"),
+    [
+        ({"rate_hz": -5}, r"field 'rate_hz': Input should be greater than 0"),
+        ({"rat_hz": 5}, r"unknown field 'rat_hz'"),
+        (
+            {"path": [{"time": 0.0, "xyz": [0.5, 0.0, -0.5]}, {"time": 1.0, "xyz": [3.0, 0, -1]}]},
+            r"path\[1\] at \[ 3\.  0\. -1\.\] m \(world\) leaves the workspace",
+        ),
+        (
+            {"path": [{"time": 0.0, "xyz": [0.5, 0.0, -0.5]}, {"time": 0.0, "xyz": [0.5, 0, -1]}]},
+            r"path\[1\].time 0.0 s must be later than path\[0\].time 0.0 s",
+        ),
+    ],
+)
+def test_bad_scenarios_give_one_line_and_no_files(tmp_path, capsys, changes, message):
+    config = scenario_copy(tmp_path, **changes)
+    out = tmp_path / "out"
+    code, stdout, err = run_cli(capsys, "simulate", config, "--out", str(out), "--quiet")
+    assert code == 2 and err.count("\n") == 1, err
+    assert __import__("re").search(message, err), err
+    assert not out.exists()
+
+
+def test_start_pose_in_collision_is_one_line(tmp_path, capsys):
+    """The first waypoint puts the dam segment into the divider plate."""
+    data = yaml.safe_load((CONFIGS / "nozzle_dam.yaml").read_text())
+    path = data["path"]
+    path[0] = {"time": 0.0, "frame": "world", "xyz": [0.04, -0.4, -0.6], "rpy": [0.0, 0.0, 1.5708]}
+    config = scenario_copy(tmp_path, path=path)
+    code, _, err = run_cli(capsys, "simulate", config, "--out", str(tmp_path / "out"), "--quiet")
+    assert code == 2 and err.count("\n") == 1
+    assert "path[0]" in err and "in collision with the divider_plate" in err, err
+    assert not (tmp_path / "out").exists()
+
+
+def test_unreachable_start_pose_is_one_line(tmp_path, capsys):
+    """A free start pose that START cannot reach from the seed (the seed points the arm the
+    other way round)."""
+    data = yaml.safe_load((CONFIGS / "nozzle_dam.yaml").read_text())
+    data["start"]["seed"] = [0.5, 2.3, -2.7, 1.9, 1.5, -3.0, -3.0, 3.0]
+    data["start"]["settle_time"] = 1.0
+    config = scenario_copy(tmp_path, start=data["start"])
+    code, _, err = run_cli(capsys, "simulate", config, "--out", str(tmp_path / "out"), "--quiet")
+    assert code == 2 and err.count("\n") == 1 and "start pose" in err, err
+    assert not (tmp_path / "out").exists()
+
+
+def test_scenario_is_exported():
+    assert dampath.Scenario is Scenario
