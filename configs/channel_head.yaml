@@ -37,7 +37,7 @@ robot:                      # the KAEROT hangs from the tube sheet, its platform
                                  # sheet, not the platform's lower limit, stops the retraction
   base_rpy: [3.14159265, 0.0, -0.07]  # base z (platform and joint 1 axis) pointing down
   # home configuration, Pinocchio order: [platform (m), joints 1..7 (rad)]
-  home: [0.0, 1.95, 1.63, 1.74, -0.53, -0.94, -1.83, 0.04]
+  home: [0.0, 0.94, 1.38, -1.25, -1.46, -1.07, -1.82, 1.25]
 
 payload: dam_segment.yaml   # the carried nozzle-dam segment, held at the tool frame
 

@@ -88,8 +88,8 @@ def test_scene_check_invalid_file_is_one_line_and_non_zero(capsys, tmp_path):
 
 def test_scene_check_home_in_collision_exits_one(capsys, tmp_path):
     text = (CONFIGS / "channel_head.yaml").read_text()
-    assert "base_xyz: [0.9, -0.3, -0.15]" in text
-    text = text.replace("base_xyz: [0.9, -0.3, -0.15]", "base_xyz: [0.9, -0.3, -0.05]")
+    assert "base_xyz: [0.4, -0.1, -0.115]" in text
+    text = text.replace("base_xyz: [0.4, -0.1, -0.115]", "base_xyz: [0.4, -0.1, -0.05]")
     (tmp_path / "scene.yaml").write_text(text)  # the carriage (r = 0.1 m) in the tube sheet
     (tmp_path / "dam_segment.yaml").write_text((CONFIGS / "dam_segment.yaml").read_text())
     code, out, _ = run_cli(capsys, "scene", "check", str(tmp_path / "scene.yaml"))

@@ -34,9 +34,12 @@ def test_rows_match_central_differences(engine):
         for i, pair in enumerate(report.contact_pair):
             if report.contact_distance[i] <= 1e-3 or checked >= 40 and self_checked:
                 continue
-            fd = np.zeros(robot.n)
-            for k, e in enumerate(h * np.eye(robot.n)):
-                fd[k] = (pair_distance(q + e, pair) - pair_distance(q - e, pair)) / (2 * h)
+            here = pair_distance(q, pair)
+            plus = np.array([pair_distance(q + e, pair) for e in h * np.eye(robot.n)])
+            minus = np.array([pair_distance(q - e, pair) for e in h * np.eye(robot.n)])
+            if np.abs((plus - here) - (here - minus)).max() > 1e-4 * h:
+                continue  # one-sided slopes differ: a kink (e.g. a capsule parallel to a face)
+            fd = (plus - minus) / (2 * h)
             assert np.allclose(report.rows[i], fd, atol=2e-6), engine.pair_name(pair)
             checked += 1
             self_checked += engine.pairs.is_self[pair]
