@@ -265,12 +265,6 @@ class Scene:
                 return True
         return False
 
-    def part(self, name: str) -> Part:
-        for part in self.parts:
-            if part.name == name:
-                return part
-        raise ConfigError(f"scene has no part {name!r}: {[p.name for p in self.parts]}")
-
 
 def direction(azimuth: float, elevation: float) -> np.ndarray:
     """Unit vector at ``azimuth`` about z from +x and ``elevation`` from the x-y plane (rad)."""

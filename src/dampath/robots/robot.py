@@ -32,10 +32,6 @@ class Limits:
     lower: np.ndarray
     upper: np.ndarray
 
-    def contains(self, q: np.ndarray, tol: float = 0.0) -> bool:
-        """True when ``lower - tol <= q <= upper + tol`` for every joint."""
-        return bool(np.all(q >= self.lower - tol) and np.all(q <= self.upper + tol))
-
 
 class Robot:
     """A serial robot with 1-dof joints, a tool frame and collision shapes.
