@@ -189,3 +189,16 @@ def test_unreachable_start_pose_is_one_line(tmp_path, capsys):
 
 def test_scenario_is_exported():
     assert dampath.Scenario is Scenario
+
+
+def test_a_path_not_followed_exits_one_and_says_where(tmp_path, capsys):
+    """Tolerances no controller meets: the run completes, says which tick failed, exits 1."""
+    config = scenario_copy(tmp_path, rate_hz=50, tolerances={"position": 1e-9, "orientation": 1e-9})
+    out = tmp_path / "out"
+    code, stdout, _ = run_cli(capsys, "simulate", config, "--out", str(out), "--quiet")
+    assert code == 1
+    assert "dampath: task not followed: qp: tracking error at tick" in stdout
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["ok"] is False and summary["methods"]["qp"]["first_problem"].startswith(
+        "tracking error"
+    )
