@@ -111,11 +111,10 @@ def simulate(args: argparse.Namespace) -> tuple[str, int]:
     runs = []
     for method in methods:
         shadow = solvers["working-set"] if method == "qp" and args.method == "both" else None
-        with tqdm(total=scenario.ticks, desc=method, disable=args.quiet, file=sys.stderr) as bar:
-            run = scenario_simulate(
-                scenario, solvers[method], start, shadow, lambda _: bar.update()
-            )
-        runs.append(run)
+        with tqdm(
+            total=scenario.ticks, desc=method, disable=args.quiet, file=sys.stderr, mininterval=1.0
+        ) as bar:
+            runs.append(scenario_simulate(scenario, solvers[method], start, shadow, bar.update))
     robot = solvers["qp"].robot
     verdicts = [judge(run, robot, scenario) for run in runs]
     summary = summarize(runs, verdicts, start, scenario)

@@ -275,11 +275,12 @@ def simulate(
     solver: VelocityIK | WorkingSetIK,
     start: StartReport,
     shadow: WorkingSetIK | None = None,
-    progress: Callable[[int], None] | None = None,
+    progress: Callable[[], object] | None = None,
 ) -> Run:
     """Integrate the path with ``solver`` from theta(0), W(0) (explicit Euler at the
     scenario's rate). With ``shadow``, the working-set method also solves every tick's
-    problem from the same state, and their agreement is recorded."""
+    problem from the same state, and their agreement is recorded. ``progress()`` is called
+    after every tick."""
     dt, ticks = scenario.dt, scenario.ticks
     parts = [p.name for p in scenario.scene.parts] + ["robot"]
     engine = solver.builder.engine
@@ -310,7 +311,7 @@ def simulate(
         multipliers.append(tuple(float(m) for m in result.multipliers))
         status.append(str(result.status))
         if progress is not None:
-            progress(k)
+            progress()
     errors_array = np.array(errors).reshape(-1, 6)
     return Run(
         method="qp" if isinstance(solver, VelocityIK) else "working-set",
