@@ -86,8 +86,10 @@ def test_default_scenario_follows_the_path_safely_with_both_methods(full_run):
     code, _, summary = full_run
     assert code == 0 and summary["ok"]
     assert summary["collisions"] == 0 and summary["joint_limit_violations"] == 0
-    assert summary["max_position_error_m"] < 1e-3
+    assert summary["max_position_error_m"] < 1e-3  # the brief's bound
     assert summary["max_orientation_error_rad"] < math.radians(0.1)
+    assert summary["max_position_error_m"] < 0.25e-3  # tightened: 0.137 mm seen
+    assert summary["max_orientation_error_rad"] < math.radians(0.03)  # 0.015 deg seen
     assert summary["min_clearance_m"] >= 0.02 - 1e-6  # d_s
     for method in ("qp", "working-set"):
         ids = {i for s in summary["methods"][method]["working_set_transitions"] for i in s}
