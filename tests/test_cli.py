@@ -94,3 +94,12 @@ def test_scene_check_home_in_collision_exits_one(capsys, tmp_path):
     (tmp_path / "dam_segment.yaml").write_text((CONFIGS / "dam_segment.yaml").read_text())
     code, out, _ = run_cli(capsys, "scene", "check", str(tmp_path / "scene.yaml"))
     assert code == 1 and "home pose IN COLLISION" in out
+
+
+def test_unwritable_output_is_one_line(capsys, tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    code, out, err = run_cli(
+        capsys, "simulate", str(CONFIGS / "nozzle_dam.yaml"), "--out", str(blocker / "x"), "--quiet"
+    )
+    assert code == 2 and err.startswith("dampath: error:") and err.count("\n") == 1

@@ -6,6 +6,7 @@ Any :class:`dampath.DampathError` is printed as one line on stderr with exit cod
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -103,6 +104,8 @@ def scene_check(path: str, robot_spec: str) -> tuple[str, bool]:
 
 def simulate(args: argparse.Namespace) -> tuple[str, int]:
     """Run the scenario; write the result files; the summary table and the exit code."""
+    out = Path(args.out)
+    check_output(out)
     scenario = Scenario.from_yaml(args.config)
     methods = ["qp", "working-set"] if args.method == "both" else [args.method]
     solvers = {m: make_solver(scenario, m, args.solver) for m in ("qp", "working-set")}
@@ -118,7 +121,6 @@ def simulate(args: argparse.Namespace) -> tuple[str, int]:
     robot = solvers["qp"].robot
     verdicts = [judge(run, robot, scenario) for run in runs]
     summary = summarize(runs, verdicts, start, scenario)
-    out = Path(args.out)
     write(out, runs, summary, robot)
     safety = scenario.ik_config.distances.safety_distance
     plots.all_figures(runs, robot, solvers["qp"].constraint_names, safety, out)
@@ -131,6 +133,15 @@ def simulate(args: argparse.Namespace) -> tuple[str, int]:
     if failed:
         return table + "\n" + "\n".join(f"dampath: task not followed: {f}" for f in failed), 1
     return table, 0
+
+
+def check_output(out: Path) -> None:
+    """Fail before the run, not after it, when ``out`` cannot become a writable folder."""
+    existing = out
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    if not existing.is_dir() or not os.access(existing, os.W_OK):
+        raise ScenarioError(f"--out {str(out)!r}: {str(existing)!r} is not a writable folder")
 
 
 def check_start(start: StartReport, qp: VelocityIK, scenario: Scenario) -> None:
@@ -239,7 +250,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         text, code = run(args)
-    except DampathError as exc:
+    except (DampathError, OSError) as exc:  # OSError: an output folder that cannot be written
         print(f"dampath: error: {exc}", file=sys.stderr)
         return 2
     print(text)
