@@ -287,6 +287,7 @@ class DistanceEngine:
         if with_payload:
             self.geometry.addGeometryObject(payload_object(robot, scene.payload))
         self.n_bodies = self.geometry.ngeoms
+        self._joint = np.array([o.parentJoint for o in self.geometry.geometryObjects])
         self.solids = [solid for part in scene.parts for solid in part.solids]
         self.solid_part = [part.name for part in scene.parts for _ in part.solids]
         for k, solid in enumerate(self.solids):
@@ -372,9 +373,7 @@ class DistanceEngine:
             values <= distance[group] + self.seam_band
         )
         contacts = active[is_contact]
-        rows = np.array([self._row(results[int(k)], int(k)) for k in contacts]).reshape(
-            -1, self.robot.n
-        )
+        rows = self._rows(contacts)
         return DistanceReport(
             names=self.names,
             distance=distance,
@@ -395,19 +394,35 @@ class DistanceEngine:
         body, other = objects[int(self.pairs.body[pair])], objects[int(self.pairs.other[pair])]
         return f"{body.name}/{other.name}"
 
-    def _row(self, result: coal.DistanceResult, pair: int) -> np.ndarray:
-        """dd/dq (n,) of one collision pair from its witness points and normal."""
-        jac = self._relative_jacobian(pair, result.getNearestPoint1(), result.getNearestPoint2())
-        return result.normal @ jac
+    def _rows(self, contacts: np.ndarray) -> np.ndarray:
+        """dd/dq (k, n) of the contact collision pairs: ``n^T (J_other(p_other) -
+        J_body(p_body))``, the other side's term only for payload-to-link pairs."""
+        results = self.geometry_data.distanceResults
+        found = [results[int(k)] for k in contacts]
+        normal = np.array([r.normal for r in found]).reshape(-1, 3)
+        p_body = np.array([r.getNearestPoint1() for r in found]).reshape(-1, 3)
+        rows = -self._point_rows(self._joint[self.pairs.body[contacts]], p_body, normal)
+        own = self.pairs.is_self[contacts]
+        if own.any():
+            p_other = np.array([found[i].getNearestPoint2() for i in np.flatnonzero(own)])
+            joints = self._joint[self.pairs.other[contacts[own]]]
+            rows[own] += self._point_rows(joints, p_other, normal[own])
+        return rows
 
-    def _relative_jacobian(self, pair: int, p_body: np.ndarray, p_other: np.ndarray) -> np.ndarray:
-        """3 x n: velocity of the other witness point minus that of the body's."""
-        body = self.geometry.geometryObjects[int(self.pairs.body[pair])]
-        jac = -self.robot.point_jacobian(body.parentJoint, p_body)
-        if self.pairs.is_self[pair]:
-            other = self.geometry.geometryObjects[int(self.pairs.other[pair])]
-            jac += self.robot.point_jacobian(other.parentJoint, p_other)
-        return jac
+    def _point_rows(
+        self, joints: np.ndarray, points: np.ndarray, normals: np.ndarray
+    ) -> np.ndarray:
+        """``n^T J(p)`` (k, n) for points p (k, 3) fixed to ``joints`` (k,) along normals n:
+        ``J(p) = J_v - [p - o]x J_w``, so ``n^T J(p) = n^T J_v - (n x (p - o))^T J_w``, one
+        joint Jacobian per joint (Pinocchio's, world-aligned at the joint origin)."""
+        model, data = self.robot.model, self.robot.data
+        out = np.empty((len(joints), self.robot.n))
+        for joint in np.unique(joints):
+            jac = pin.getJointJacobian(model, data, int(joint), pin.LOCAL_WORLD_ALIGNED)
+            pick = joints == joint
+            arm = points[pick] - data.oMi[int(joint)].translation
+            out[pick] = normals[pick] @ jac[:3] - np.cross(normals[pick], arm) @ jac[3:]
+        return out
 
     def _activate(self, wanted: np.ndarray) -> None:
         """Switch coal's active flags to ``wanted``, touching only the pairs that change."""
