@@ -299,6 +299,9 @@ class DistanceEngine:
         self.geometry_data = pin.GeometryData(self.geometry)
         for request in self.geometry_data.distanceRequests:
             request.gjk_tolerance = GJK_TOLERANCE
+        # Proxies to coal's results, taken once: they follow every computeDistances, and
+        # indexing a Python list is ~9x faster than indexing the bound std::vector.
+        self._results = list(self.geometry_data.distanceResults)
         self.broad_phase = BroadPhase(
             self.body_objects(), self.solids, self.pairs, exact_within, self.seam_band
         )
@@ -361,10 +364,10 @@ class DistanceEngine:
         self._activate(wanted)
         pin.computeDistances(self.geometry, gdata)
         active = np.flatnonzero(self._active)
-        results = gdata.distanceResults
-        values = np.array([results[int(k)].min_distance for k in active])
+        results = self._results
+        values = np.array([results[k].min_distance for k in active.tolist()])
         best = self._nearest_per_pair(active, values)
-        nearest = [results[int(k)] for k in best]
+        nearest = [results[k] for k in best.tolist()]
         distance = np.array([r.min_distance for r in nearest])
         exact = np.ones(len(self.names), dtype=bool)
         exact[groups] = group_exact
@@ -397,8 +400,7 @@ class DistanceEngine:
     def _rows(self, contacts: np.ndarray) -> np.ndarray:
         """dd/dq (k, n) of the contact collision pairs: ``n^T (J_other(p_other) -
         J_body(p_body))``, the other side's term only for payload-to-link pairs."""
-        results = self.geometry_data.distanceResults
-        found = [results[int(k)] for k in contacts]
+        found = [self._results[k] for k in contacts.tolist()]
         normal = np.array([r.normal for r in found]).reshape(-1, 3)
         p_body = np.array([r.getNearestPoint1() for r in found]).reshape(-1, 3)
         rows = -self._point_rows(self._joint[self.pairs.body[contacts]], p_body, normal)
