@@ -419,11 +419,20 @@ class DistanceEngine:
         joint Jacobian per joint (Pinocchio's, world-aligned at the joint origin)."""
         model, data = self.robot.model, self.robot.data
         out = np.empty((len(joints), self.robot.n))
-        for joint in np.unique(joints):
-            jac = pin.getJointJacobian(model, data, int(joint), pin.LOCAL_WORLD_ALIGNED)
+        if not len(joints):
+            return out
+        unique = np.unique(joints).tolist()
+        origins = np.array([data.oMi[j].translation for j in unique])
+        arm = points - origins[np.searchsorted(unique, joints)]
+        n, r = normals.T, arm.T  # n x r, by components: np.cross costs more on small arrays
+        moment = np.column_stack(
+            [n[1] * r[2] - n[2] * r[1], n[2] * r[0] - n[0] * r[2], n[0] * r[1] - n[1] * r[0]]
+        )
+        for joint in unique:
+            jac = pin.getJointJacobian(model, data, joint, pin.LOCAL_WORLD_ALIGNED)
+            jac = jac.reshape(6, -1)  # a one-joint model gets a (6,) vector from the binding
             pick = joints == joint
-            arm = points[pick] - data.oMi[int(joint)].translation
-            out[pick] = normals[pick] @ jac[:3] - np.cross(normals[pick], arm) @ jac[3:]
+            out[pick] = normals[pick] @ jac[:3] - moment[pick] @ jac[3:]
         return out
 
     def _activate(self, wanted: np.ndarray) -> None:

@@ -162,6 +162,7 @@ class Robot:
         Jacobians of ``data``, so ``pinocchio.computeJointJacobians`` must have run at q.
         """
         jac = pin.getJointJacobian(self.model, self.data, joint, pin.LOCAL_WORLD_ALIGNED)
+        jac = jac.reshape(6, -1)  # a one-joint model gets a (6,) vector from the binding
         r = point - self.data.oMi[joint].translation
         skew = np.array([[0, -r[2], r[1]], [r[2], 0, -r[0]], [-r[1], r[0], 0]])
         return jac[:3] - skew @ jac[3:]
