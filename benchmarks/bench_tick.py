@@ -9,7 +9,8 @@ state both solve one 1 kHz tick towards the path's next pose:
   configuration limits, daqp: velocity IK with joint limits and no obstacles, its task as a
   cost rather than an equality, no multipliers.
 
-Times per tick in microseconds (median, p95, p99), ratios to Pink's median.
+Times per tick in microseconds (median, p95, p99), ratios to Pink's median; the three are
+timed in turn at each state, so that the machine's drift during the run affects all alike.
 Run with ``make bench`` or ``python benchmarks/bench_tick.py``; needs ``pip install pin-pink``.
 """
 
@@ -24,7 +25,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 
 import dampath  # noqa: E402
 from dampath.scenario import Scenario, make_solver, optimal_start  # noqa: E402
-from timing import measure, report  # noqa: E402
+from timing import measure_interleaved, report  # noqa: E402
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 
@@ -77,29 +78,18 @@ def main(count: int = 300) -> None:
     except ImportError:
         print("pin-pink is not installed (pip install pin-pink): no Pink baseline")
         return
-    pink = measure(
-        "Pink solve_ik (no obstacles)",
-        lambda i: pink_tick(samples[i][0], samples[i][1], dt),
-        count,
-        warmup=20,
-    )
-    full = measure(
-        "dampath step, channel head",
-        lambda i: qp.step(samples[i][0], samples[i][2], dt, target=samples[i][1]),
-        count,
-        warmup=20,
-    )
-    limits = measure(
-        "dampath step, no obstacles",
-        lambda i: free.step(samples[i][0], samples[i][2], dt, target=samples[i][1]),
-        count,
-        warmup=20,
-    )
-    print(
-        report(
-            f"KAEROT tick, {count} states along the nozzle-dam path, us", [pink, limits, full], pink
-        )
-    )
+    calls = {
+        "Pink solve_ik (no obstacles)": lambda i: pink_tick(samples[i][0], samples[i][1], dt),
+        "dampath step, no obstacles": lambda i: free.step(
+            samples[i][0], samples[i][2], dt, target=samples[i][1]
+        ),
+        "dampath step, channel head": lambda i: qp.step(
+            samples[i][0], samples[i][2], dt, target=samples[i][1]
+        ),
+    }
+    timings = measure_interleaved(calls, count)
+    title = f"KAEROT tick, {count} states along the nozzle-dam path, interleaved, us"
+    print(report(title, timings, timings[0]))
 
 
 if __name__ == "__main__":

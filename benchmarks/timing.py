@@ -37,6 +37,23 @@ def measure(name: str, call: Callable[[int], object], count: int, warmup: int = 
     return Timing(name, samples)
 
 
+def measure_interleaved(
+    calls: dict[str, Callable[[int], object]], count: int, warmup: int = 20
+) -> list[Timing]:
+    """Time every call at every ``i`` in turn, so that a machine that slows down or speeds
+    up during the run affects all of them alike (ratios stay fair)."""
+    for i in range(warmup):
+        for call in calls.values():
+            call(i)
+    samples = {name: np.empty(count) for name in calls}
+    for i in range(count):
+        for name, call in calls.items():
+            start = time.perf_counter_ns()
+            call(i)
+            samples[name][i] = (time.perf_counter_ns() - start) / 1e3
+    return [Timing(name, values) for name, values in samples.items()]
+
+
 def report(title: str, timings: list[Timing], baseline: Timing) -> str:
     """A table of median, p95 and p99 (us), with the median ratio against ``baseline``."""
     header = f"{'':<36} {'median':>10} {'p95':>10} {'p99':>10} {'vs ' + baseline.name:>10}"
