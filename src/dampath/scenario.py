@@ -288,7 +288,7 @@ def simulate(
         solver.reset(start.working_set)
     carried = frozenset(start.working_set)
     q = start.q.copy()
-    qs, qdots, errors, clearances, by_part = [q], [], [], [], []
+    qs, qdots, errors, reports = [q], [], [], []
     active, multipliers, status, tick_time, same, velocity = [], [], [], [], [], []
     for k in range(ticks):
         pose, twist = scenario.path.at(k * dt)
@@ -300,10 +300,9 @@ def simulate(
             carried = other.carried if other.status is StepStatus.SOLVED else carried
             same.append(np.array_equal(np.sort(result.active), np.sort(other.working_set)))
             velocity.append(float(np.abs(result.qdot - other.qdot).max()))
+        if k:  # this tick's distances, at q_k, are the check of tick k - 1 (real geometry)
+            reports.append(result.problem.distances)
         q = q + dt * result.qdot
-        report = engine.compute(q)
-        clearances.append(report.distance.min())
-        by_part.append(report.per_part(parts[:-1]))
         errors.append(pose_error(solver.robot.fk(q), scenario.path.at((k + 1) * dt)[0]))
         qs.append(q)
         qdots.append(result.qdot)
@@ -312,6 +311,8 @@ def simulate(
         status.append(str(result.status))
         if progress is not None:
             progress()
+    reports.append(engine.compute(q))  # the last tick's check
+    by_part = [report.per_part(parts[:-1]) for report in reports]
     errors_array = np.array(errors).reshape(-1, 6)
     return Run(
         method="qp" if isinstance(solver, VelocityIK) else "working-set",
@@ -320,7 +321,7 @@ def simulate(
         qdot=np.array(qdots).reshape(-1, solver.robot.n),
         position_error=np.linalg.norm(errors_array[:, :3], axis=1),
         orientation_error=np.linalg.norm(errors_array[:, 3:], axis=1),
-        clearance=np.array(clearances),
+        clearance=np.array([report.distance.min() for report in reports]),
         clearance_by_part={
             p: np.array([b.get(p, ("", math.inf))[1] for b in by_part]) for p in parts
         },
