@@ -49,6 +49,26 @@ def pose_error(pose: np.ndarray, target: np.ndarray) -> np.ndarray:
     return np.concatenate([target[:3, 3] - pose[:3, 3], pin.log3(rotation)])
 
 
+class PoseTask:
+    """The tool task's rows ``J qdot = b``: ``J`` (6, n) the tool Jacobian, world-aligned at
+    the tool point; ``b = xdot_d + gain * e`` (6,), ``e`` the pose error to the target
+    (``b = xdot_d`` without one). ``gain`` in 1/s."""
+
+    def __init__(self, robot: Robot, gain: float) -> None:
+        self.robot = robot
+        self.gain = gain
+
+    def rows(self, xdot_d: np.ndarray, target: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+        """J and b from the robot's data (joint Jacobians computed at the current q)."""
+        model, data, frame = self.robot.model, self.robot.data, self.robot.tool_frame_id
+        jac = pin.getFrameJacobian(model, data, frame, pin.LOCAL_WORLD_ALIGNED)
+        if target is None:
+            return jac, xdot_d
+        tool = model.frames[frame]
+        pose = (data.oMi[tool.parentJoint] * tool.placement).homogeneous
+        return jac, xdot_d + self.gain * pose_error(pose, target)
+
+
 def check_target(target: object) -> np.ndarray:
     """A 4x4 rigid transform (finite, orthonormal rotation) or InputError."""
     try:
@@ -87,6 +107,7 @@ class TickBuilder:
         self.M = weight_matrix(self.robot, config.weights)
         payload = scene.payload.placement()[:3, 3] if scene is not None else None
         self.objective = Objective(self.robot, config.objective, payload)
+        self.task = PoseTask(self.robot, config.task.gain)
         self.limits = JointLimits(self.robot, config.joint_limits.gain)
         self.engine: DistanceEngine | None = None
         self.dampers: DistanceDampers | None = None
@@ -140,10 +161,7 @@ class TickBuilder:
         pin.computeJointJacobians(model, data, q)
         pin.computeJointKinematicHessians(model, data, q)
         value, grad = self.objective.evaluate_current()
-        tool = model.frames[robot.tool_frame_id]
-        pose = (data.oMi[tool.parentJoint] * tool.placement).homogeneous
-        jac = pin.getFrameJacobian(model, data, robot.tool_frame_id, pin.LOCAL_WORLD_ALIGNED)
-        b = xdot_d if target is None else xdot_d + self.config.task.gain * pose_error(pose, target)
+        jac, b = self.task.rows(xdot_d, target)
         kinematics = time.perf_counter()
         report = self.engine.compute_current() if self.engine is not None else None
         distances = time.perf_counter()
