@@ -18,7 +18,6 @@ import dampath
 from dampath import plots
 from dampath.distances import DistanceEngine
 from dampath.errors import DampathError, RobotModelError, ScenarioError
-from dampath.qp import VelocityIK
 from dampath.results import judge, summarize, write
 from dampath.robots import Robot, kaerot, to_kaerot_notation, to_urdf
 from dampath.scenario import Scenario, StartReport, make_solver, optimal_start
@@ -110,7 +109,7 @@ def simulate(args: argparse.Namespace) -> tuple[str, int]:
     methods = ["qp", "working-set"] if args.method == "both" else [args.method]
     solvers = {m: make_solver(scenario, m, args.solver) for m in ("qp", "working-set")}
     start = optimal_start(scenario, solvers["qp"], solvers["working-set"])
-    check_start(start, solvers["qp"], scenario)
+    check_start(start, scenario)
     runs = []
     for method in methods:
         shadow = solvers["working-set"] if method == "qp" and args.method == "both" else None
@@ -144,7 +143,7 @@ def check_output(out: Path) -> None:
         raise ScenarioError(f"--out {str(out)!r}: {str(existing)!r} is not a writable folder")
 
 
-def check_start(start: StartReport, qp: VelocityIK, scenario: Scenario) -> None:
+def check_start(start: StartReport, scenario: Scenario) -> None:
     """The start must be reachable and free of collision, else one clear error."""
     tolerances = scenario.config.tolerances
     if start.clearance < 0.0:

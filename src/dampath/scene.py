@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Annotated
 
 import numpy as np
+import pinocchio as pin
 import pydantic
 
 from dampath.config import Model, read_yaml, validate
@@ -273,15 +274,10 @@ def direction(azimuth: float, elevation: float) -> np.ndarray:
 
 
 def pose_from_xyz_rpy(xyz: tuple[float, ...], rpy: tuple[float, ...]) -> np.ndarray:
-    """4x4 pose: translation ``xyz`` (m), rotation ``Rz(yaw) Ry(pitch) Rx(roll)`` (rad)."""
-    roll, pitch, yaw = rpy
-    cr, sr, cp, sp, cy, sy = (f(a) for a in (roll, pitch, yaw) for f in (math.cos, math.sin))
+    """4x4 pose: translation ``xyz`` (m), rotation ``Rz(yaw) Ry(pitch) Rx(roll)`` (rad),
+    Pinocchio's (and URDF's) roll-pitch-yaw convention."""
     pose = np.eye(4)
-    pose[:3, :3] = [
-        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-        [-sp, cp * sr, cp * cr],
-    ]
+    pose[:3, :3] = pin.rpy.rpyToMatrix(*(float(a) for a in rpy))
     pose[:3, 3] = xyz
     return pose
 
