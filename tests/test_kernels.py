@@ -40,6 +40,22 @@ def test_point_rows(seed, k):
 
 
 @settings(max_examples=50, deadline=None)
+@given(seeds, st.integers(0, 12))
+def test_pair_rows(seed, k):
+    rng = np.random.default_rng(seed)
+    J, support = spatial(rng)
+    body, other = rng.integers(0, 9, size=k), rng.integers(0, 9, size=k)
+    a_points, b_points, dirs = (rng.normal(size=(k, 3)) for _ in range(3))
+    args = (J, support, body, a_points, other, b_points, dirs)
+    assert np.allclose(native.pair_rows(*args), reference.pair_rows(*args), atol=1e-12)
+    # against the definition: the other side's point rows minus the body's
+    expected = native.point_rows(J, support, other, b_points, dirs) - native.point_rows(
+        J, support, body, a_points, dirs
+    )
+    assert np.allclose(native.pair_rows(*args), expected, atol=1e-12)
+
+
+@settings(max_examples=50, deadline=None)
 @given(seeds)
 def test_manipulability(seed):
     rng = np.random.default_rng(seed)

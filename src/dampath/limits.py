@@ -194,6 +194,16 @@ class DistanceLimits:
         self.names = pair_names
         self.safety = safety
         self.gain = gain
+        self._row_names: dict[int, str] = {}  # local id -> row name, filled as rows appear
+
+    def row_name(self, local: int) -> str:
+        """The name of local id ``local``: ``link3/bowl``, ``link3/bowl~2``..."""
+        name = self._row_names.get(local)
+        if name is None:
+            rank, group = divmod(local, len(self.names))
+            name = self.names[group] + (f"~{rank + 1}" if rank else "")
+            self._row_names[local] = name
+        return name
 
     def rows(self, state: TickState, dt: float) -> Rows:
         report = state.distances
@@ -203,10 +213,11 @@ class DistanceLimits:
             return Rows.empty(state.robot.n)
         local = report.contact_group + len(self.names) * (report.contact_rank - 1)
         order = np.argsort(local, kind="stable")
-        family = tuple(self.names[g] for g in report.contact_group[order].tolist())
-        ranks = report.contact_rank[order].tolist()
-        names = tuple(f if r == 1 else f"{f}~{r}" for f, r in zip(family, ranks, strict=True))
+        local = local[order]
+        pair_names = self.names
+        family = tuple([pair_names[g] for g in report.contact_group[order].tolist()])
+        names = tuple([self.row_name(k) for k in local.tolist()])
         value = self.safety - report.contact_distance[order]
         gains = np.full(value.size, self.gain)
         h = (-self.gain / dt) * value
-        return Rows(local[order], names, -report.rows[order], h, value, gains, family)
+        return Rows(local, names, -report.rows[order], h, value, gains, family)

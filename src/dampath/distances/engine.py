@@ -250,5 +250,4 @@ class DistanceEngine:
             self._joint[pairs.other[contacts]],
             p_other,
             normal,
-            pairs.is_self[contacts],
         )

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from dampath import kernels
 from dampath.state import TickState
 
 
@@ -27,13 +28,15 @@ def contact_rows(
     other_joints: np.ndarray,
     other_points: np.ndarray,
     normals: np.ndarray,
-    is_self: np.ndarray,
 ) -> np.ndarray:
-    """dd/dq (k, n) of k contacts; ``other_joints`` and ``other_points`` are read only where
-    ``is_self`` (k,) is True."""
-    rows = -state.point_rows(body_joints, body_points, normals)
-    if is_self.any():
-        rows[is_self] += state.point_rows(
-            other_joints[is_self], other_points[is_self], normals[is_self]
-        )
-    return rows
+    """dd/dq (k, n) of k contacts, ``n^T (J_other(p_other) - J_body(p_body))``: a fixed
+    solid's joint is 0 (the world), which no joint velocity moves, so its term is zero."""
+    return kernels.pair_rows(
+        state.J,
+        state.support,
+        np.asarray(body_joints, dtype=np.int64),
+        np.ascontiguousarray(body_points, dtype=float),
+        np.asarray(other_joints, dtype=np.int64),
+        np.ascontiguousarray(other_points, dtype=float),
+        np.ascontiguousarray(normals, dtype=float),
+    )

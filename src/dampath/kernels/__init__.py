@@ -1,5 +1,5 @@
-"""The tick's numeric kernels: point rows, the terms of eq. (17), the coherence bound, the
-broad phase's looks, the nearest solid of each monitored pair.
+"""The tick's numeric kernels: point rows and contact rows, the terms of eq. (17), the
+coherence bound, the broad phase's looks, the nearest solid of each monitored pair.
 
 ``NATIVE`` says which implementation runs: the compiled one (``_native``, built with the
 package) or the numpy reference (``reference``), which is the specification the native one
@@ -24,6 +24,7 @@ except ImportError as exc:  # the extension was not built: correct, but slower
 
 NATIVE = implementation is not reference
 point_rows = implementation.point_rows
+pair_rows = implementation.pair_rows
 manipulability = implementation.manipulability
 potential = implementation.potential
 displacement = implementation.displacement
@@ -40,6 +41,7 @@ __all__ = [
     "group_minima",
     "look",
     "manipulability",
+    "pair_rows",
     "point_rows",
     "potential",
     "ranks",

@@ -27,6 +27,24 @@ def point_rows(const double[:, :] J, const double[:, ::1] support, const long[::
     return out
 
 
+def pair_rows(const double[:, :] J, const double[:, ::1] support, const long[::1] body,
+              const double[:, ::1] body_points, const long[::1] other,
+              const double[:, ::1] other_points, const double[:, ::1] directions):
+    cdef Py_ssize_t k = body.shape[0], n = J.shape[1], i, c
+    out = np.empty((k, n))
+    cdef double[:, ::1] rows = out
+    cdef double dx, dy, dz
+    for i in range(k):
+        dx, dy, dz = directions[i, 0], directions[i, 1], directions[i, 2]
+        for c in range(n):
+            rows[i, c] = (
+                _row(J, support, other[i], other_points[i, 0], other_points[i, 1],
+                     other_points[i, 2], dx, dy, dz, c)
+                - _row(J, support, body[i], body_points[i, 0], body_points[i, 1],
+                       body_points[i, 2], dx, dy, dz, c))
+    return out
+
+
 def manipulability(const double[:, :] J, const double[::1] mask, hessian, double weight,
                    double eps):
     cdef Py_ssize_t n = J.shape[1], r, s, i, c, k

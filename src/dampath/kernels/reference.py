@@ -22,6 +22,22 @@ def point_rows(
     return rows * support[joints]
 
 
+def pair_rows(
+    J: np.ndarray,
+    support: np.ndarray,
+    body: np.ndarray,
+    body_points: np.ndarray,
+    other: np.ndarray,
+    other_points: np.ndarray,
+    directions: np.ndarray,
+) -> np.ndarray:
+    """``d^T (J_other(p_other) - J_body(p_body))`` (k, n): :func:`point_rows` of the other
+    side minus that of the body (a side on joint 0, the world, has no support: zero)."""
+    return point_rows(J, support, other, other_points, directions) - point_rows(
+        J, support, body, body_points, directions
+    )
+
+
 def manipulability(
     J: np.ndarray, mask: np.ndarray, hessian: np.ndarray, weight: float, eps: float
 ) -> tuple[float, np.ndarray]:
