@@ -130,7 +130,7 @@ def test_each_dam_segment_passes_the_manway_lengthwise(preset):
     """The segment's cross-section across its length (its outline's width by its thickness,
     every corner of that rectangle) fits inside the manway's bore, with d_s to spare."""
     bore = preset.builder.manway.bore_diameter
-    for name in ("dam_centre.yaml", "dam_side.yaml"):
+    for name in ("dam_centre.yaml", "dam_side.yaml", "dam_centre_b.yaml", "dam_side_b.yaml"):
         segment = payload(name)
         width, thickness = segment.size[2], segment.size[1]
         assert math.hypot(width, thickness) + 2 * 0.02 < bore, name

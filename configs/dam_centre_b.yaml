@@ -1,0 +1,31 @@
+# The segment of configs/dam_centre.yaml held from the other end of its length (the grip
+# mirrored): the grip the job search tried for the other roll range (docs/plants.md,
+# The whole job).
+# The centre segment of a three-section nozzle dam for a 31 in (0.787 m) nozzle (EP 0488639 A1:
+# a "multi-section nozzle dam"); the two side segments are configs/dam_side.yaml. Together
+# they cover a disc of 0.777 m (a 5 mm radial gap to the bore for the seal): this segment is
+# the disc's middle strip, 0.26 m wide, its ends on the circle. SI units (m, rad). Sizes are
+# ESTIMATES (docs/plants.md, The dam): a 0.26 m wide, 0.05 m thick plate passes the 16 in
+# manway lengthwise (cross-section diagonal 0.265 m < 0.406 m).
+name: dam_centre_b
+outline:                    # corners (x, z) in the plate's frame: x along its length
+  - [0.3661, -0.1300]
+  - [0.3787, -0.0867]
+  - [0.3861, -0.0433]
+  - [0.3885, 0.0000]
+  - [0.3861, 0.0433]
+  - [0.3787, 0.0867]
+  - [0.3661, 0.1300]
+  - [-0.3661, 0.1300]
+  - [-0.3787, 0.0867]
+  - [-0.3861, 0.0433]
+  - [-0.3885, 0.0000]
+  - [-0.3861, -0.0433]
+  - [-0.3787, -0.0867]
+  - [-0.3661, -0.1300]
+thickness: 0.05
+# The gripper holds the plate's face (tool z along its normal), 0.14 m from one end: the
+# plate's frame is 0.25 m along tool x and 0.045 m along tool z (a 0.02 m gripper pad plus
+# half the thickness); its y (the normal) is the tool's z.
+xyz: [-0.25, 0.0, 0.045]
+rpy: [1.5707963, 0.0, 0.0]
