@@ -41,6 +41,7 @@ bench: $(STAMP)
 	$(BIN)/python -m pip install --quiet -e '.[$(EXTRAS),bench]'
 	$(BIN)/dampath bench configs/nozzle_dam.yaml --out benchmarks/results --readme benchmarks/README.md
 	$(BIN)/python benchmarks/bench_methods.py
+	$(BIN)/python benchmarks/bench_breakdown.py
 	$(BIN)/python benchmarks/bench_service.py
 
 clean:

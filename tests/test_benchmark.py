@@ -4,6 +4,8 @@
 from __future__ import annotations
 
 import json
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -65,3 +67,18 @@ def test_bench_command_writes_its_files(tmp_path, capsys):
     assert json.loads((out / "latest.json").read_text())["ticks"] == 12
     assert "| native floor |" in readme.read_text()
     assert main(["bench", "--ticks", "3", "--out", str(out), "--no-scaling"]) == 2
+
+
+def test_breakdown_parts_and_the_rest_make_the_tick():
+    """benchmarks/bench_breakdown.py on a few ticks: every part timed, the rest the tick
+    minus the parts, the table holding every row."""
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    import bench_breakdown
+
+    medians = bench_breakdown.measure(16, block=8)
+    parts = bench_breakdown.NATIVE + bench_breakdown.READS
+    assert all(medians[name] > 0 for name in parts)
+    rest = medians[bench_breakdown.TICK] - sum(medians[name] for name in parts)
+    assert medians[bench_breakdown.REST] == pytest.approx(rest)
+    table = bench_breakdown.markdown(medians, 16)
+    assert all(f"| {name} |" in table for name in (*parts, bench_breakdown.REST))

@@ -38,6 +38,7 @@ import qpsolvers
 import yaml
 
 from dampath import kernels
+from dampath.distances.narrow_phase import distance_data
 from dampath.qp import NO_LOWER_BOUND, SOLVER_SETTINGS, VelocityIK
 from dampath.result import StepResult
 from dampath.robots.robot import Robot
@@ -75,7 +76,7 @@ class NativeFloor:
         self.model = qp.robot.model
         self.data = self.model.createData()
         self.geometry = qp.engine.geometry if qp.engine is not None else None
-        self.gdata = pin.GeometryData(self.geometry) if self.geometry is not None else None
+        self.gdata = distance_data(self.geometry) if self.geometry is not None else None
         count = len(self.geometry.collisionPairs) if self.geometry is not None else 0
         self.active = np.ones(count, dtype=bool)
 

@@ -13,6 +13,22 @@ from dampath.distances.pairs import PairTable
 GJK_TOLERANCE = 1e-9  # m; coal's default is 1e-6
 
 
+def distance_data(geometry: pin.GeometryModel) -> pin.GeometryData:
+    """Pinocchio's data for ``geometry``, its distance requests set as the narrow phase's:
+    GJK to ``GJK_TOLERANCE``, from coal's fixed initial guess."""
+    data = pin.GeometryData(geometry)
+    for request in data.distanceRequests:
+        request.gjk_tolerance = GJK_TOLERANCE
+        # Pinocchio starts GJK from the pair's last answer; from coal's fixed guess instead,
+        # a distance depends on the placements alone, never on the calls before it (no cost
+        # measured: docs/scene.md)
+        request.gjk_initial_guess = coal.GJKInitialGuess.DefaultGuess
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", DeprecationWarning)
+            request.enable_cached_gjk_guess = False
+    return data
+
+
 class NarrowPhase:
     """Coal, through Pinocchio, over a geometry model of bodies and solids.
 
@@ -26,16 +42,7 @@ class NarrowPhase:
             geometry.addCollisionPair(pin.CollisionPair(body, other))
         self.geometry = geometry
         self.n_bodies = n_bodies
-        self.data = pin.GeometryData(geometry)
-        for request in self.data.distanceRequests:
-            request.gjk_tolerance = GJK_TOLERANCE
-            # Pinocchio starts GJK from the pair's last answer; from coal's fixed guess
-            # instead, a distance depends on the placements alone, never on the calls
-            # before it (no cost measured: docs/scene.md)
-            request.gjk_initial_guess = coal.GJKInitialGuess.DefaultGuess
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", DeprecationWarning)
-                request.enable_cached_gjk_guess = False
+        self.data = distance_data(geometry)
         # Proxies to coal's results, taken once: they follow every computeDistances, and
         # indexing a Python list is ~9x faster than indexing the bound std::vector.
         self._results = list(self.data.distanceResults)

@@ -1,0 +1,153 @@
+"""Where the microseconds of a QP tick go: native calls, reads through the bindings, and
+the Python around them.
+
+On the demo path's consecutive states, each QP (daqp) tick is timed, and then, on the same
+state and with the pairs its engine measured, each native call it makes is timed again
+alone (on copies of its data), and each read of native results through the bindings
+(Pinocchio's joint placements, coal's distances and witness points and normals). What is
+left of the tick is Python and numpy around them. Medians per state, in us.
+
+Run by ``make bench`` (or ``python benchmarks/bench_breakdown.py [ticks]``); writes the
+breakdown section of ``README.md``.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import daqp
+import numpy as np
+import pinocchio as pin
+
+from dampath import benchmark
+from dampath.distances.narrow_phase import distance_data
+from dampath.qp import NO_LOWER_BOUND, SOLVER_SETTINGS, VelocityIK
+from dampath.result import StepResult
+from dampath.scenario import Scenario, make_solver
+
+HERE = Path(__file__).resolve().parent
+CONFIG = HERE.parent / "configs" / "nozzle_dam.yaml"
+NATIVE = ("Pinocchio: Jacobians and kinematic Hessians", "Pinocchio: geometry placements")
+NATIVE += ("coal: the measured pairs (computeDistances)", "DAQP: the solve")
+READS = ("joint placements (oMi)", "coal's distances", "coal's witness points and normals")
+TICK, REST = "the whole tick", "Python and numpy around them"
+
+
+def _seconds(call: Callable[[], object]) -> float:
+    start = time.perf_counter()
+    call()
+    return time.perf_counter() - start
+
+
+class Parts:
+    """The native calls and binding reads of one QP tick, replayed alone on copies of its
+    data: the joint Jacobians and Hessians at q, the placements, coal on the pairs its engine
+    measured (mask ``active``), DAQP on its problem, and the reads of the results."""
+
+    def __init__(self, qp: VelocityIK) -> None:
+        assert qp.engine is not None
+        self.model, self.data = qp.robot.model, qp.robot.model.createData()
+        self.geometry = qp.engine.narrow.geometry
+        self.gdata = distance_data(self.geometry)
+        self.active = np.ones(len(self.geometry.collisionPairs), dtype=bool)
+        self.placements = [self.data.oMi[j] for j in range(self.model.njoints)]
+        self.results = list(self.gdata.distanceResults)
+
+    def calls(self, q: np.ndarray, active: np.ndarray, result: StepResult) -> dict:
+        """The parts of the tick ``result`` at ``q``, as calls, by name."""
+        for k in np.flatnonzero(active != self.active).tolist():
+            if active[k]:
+                self.gdata.activateCollisionPair(k)
+            else:
+                self.gdata.deactivateCollisionPair(k)
+        self.active = active
+        model, data, geometry, gdata, results = (
+            self.model,
+            self.data,
+            self.geometry,
+            self.gdata,
+            self.results,
+        )
+        listed = np.flatnonzero(active).tolist()
+        contacts = result.problem.distances.contact_pair.tolist()
+        p, k = result.problem, len(result.problem.rows)
+        sense = np.zeros(k + p.b.size, dtype=np.intc)
+        sense[k:] = 5
+        qp = (p.M, p.c, np.vstack([p.rows.G, p.J]), np.concatenate([p.rows.h, p.b]))
+        qp += (np.concatenate([NO_LOWER_BOUND[:k], p.b]), sense)
+        return {
+            NATIVE[0]: lambda: (
+                pin.computeJointJacobians(model, data, q),
+                pin.computeJointKinematicHessians(model, data, q),
+            ),
+            NATIVE[1]: lambda: pin.updateGeometryPlacements(model, data, geometry, gdata),
+            NATIVE[2]: lambda: pin.computeDistances(geometry, gdata),
+            NATIVE[3]: lambda: daqp.solve(*qp, **SOLVER_SETTINGS["daqp"]),
+            READS[0]: lambda: np.array([m.homogeneous for m in self.placements]),
+            READS[1]: lambda: np.array([results[j].min_distance for j in listed]),
+            READS[2]: lambda: np.array(
+                [v for j in contacts for v in (results[j].getNearestPoint1(), results[j].normal)]
+            ),
+        }
+
+
+def measure(ticks: int, block: int = 200, cold: int = 3) -> dict[str, float]:
+    """Median us per part over ``ticks`` states. By blocks of ``block`` consecutive states,
+    as ``dampath bench`` runs its rows: the ticks (the first ``cold`` of a block untimed),
+    then each part alone over the block's states, hot in the caches."""
+    scenario = Scenario.from_yaml(CONFIG)
+    qp = make_solver(scenario, "qp", "daqp")
+    assert isinstance(qp, VelocityIK) and qp.engine is not None
+    parts = Parts(qp)
+    samples: dict[str, list[float]] = {}
+    states = benchmark.path_states(scenario, ticks)
+    for first in range(0, len(states), block):
+        replay = []
+        for i, (q, twist, pose) in enumerate(states[first : first + block]):
+            start = time.perf_counter()
+            result = qp.step(q, twist, scenario.dt, target=pose)
+            seconds = time.perf_counter() - start
+            replay.append((q, qp.engine.narrow.active.copy(), result))
+            if i >= cold:
+                samples.setdefault(TICK, []).append(1e6 * seconds)
+        calls = [parts.calls(*entry) for entry in replay]
+        for name in NATIVE + READS:
+            for i, call in enumerate(calls):
+                seconds = _seconds(call[name])
+                if i >= cold:
+                    samples.setdefault(name, []).append(1e6 * seconds)
+    medians = {name: float(np.median(values)) for name, values in samples.items()}
+    medians[REST] = medians[TICK] - sum(medians[name] for name in NATIVE + READS)
+    return medians
+
+
+def markdown(medians: dict[str, float], ticks: int) -> str:
+    """The breakdown as a table: part, median us, share of the tick."""
+    tick = medians[TICK]
+    lines = [
+        f"{ticks} consecutive states of the demo path, the QP (daqp). Medians in us; the parts'",
+        "medians need not add up to the tick's, so the last row is the difference.",
+        "",
+        "| part | kind | median | share |",
+        "|---|---|---|---|",
+    ]
+    kinds = {**dict.fromkeys(NATIVE, "native"), **dict.fromkeys(READS, "binding read")}
+    kinds[REST] = "Python"
+    for name in (*NATIVE, *READS, REST, TICK):
+        value = medians[name]
+        lines.append(f"| {name} | {kinds.get(name, '')} | {value:.1f} | {value / tick:.0%} |")
+    return "\n".join(lines)
+
+
+def main(ticks: int = 2000) -> None:
+    medians = measure(ticks)
+    text = markdown(medians, ticks)
+    print(text)
+    benchmark.replace_section(HERE / "README.md", text, "breakdown")
+
+
+if __name__ == "__main__":
+    main(int(sys.argv[1]) if len(sys.argv) > 1 else 2000)
