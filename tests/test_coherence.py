@@ -10,11 +10,13 @@ import subprocess
 import sys
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 import dampath
 from conftest import CONFIGS
 from dampath import TickState
+from dampath.distances.narrow_phase import distance_data
 from dampath.scenario import Scenario, make_solver, optimal_start
 
 
@@ -124,6 +126,34 @@ def test_fast_path_equals_the_reference_along_the_path():
 def test_no_skipped_pair_comes_within_the_detection_distance_over_the_whole_run():
     """The demo's 8000 ticks, each one checked against the reference engine."""
     check_the_path(8000)
+
+
+def test_candidates_are_left_out_only_when_no_contact_and_often():
+    """Along the path: every candidate of the last tick that a tick does not measure was, by
+    coal on every collision pair, farther than the seam band from its monitored pair's
+    nearest (so it could be no contact); and more than a third of them were left out."""
+    scenario = Scenario.from_yaml(CONFIGS / "nozzle_dam.yaml")
+    qp = make_solver(scenario, "qp")
+    start = optimal_start(scenario, qp, make_solver(scenario, "working-set"))
+    engine = qp.engine
+    every = distance_data(engine.geometry)  # all collision pairs active
+    group = engine.pairs.group
+    q, offered, left = start.q, 0, 0
+    for k in range(600):
+        pose, twist = scenario.path.at(k * scenario.dt)
+        candidates = engine._candidates.copy()
+        result = qp.step(q, twist, scenario.dt, target=pose)
+        left_out = np.flatnonzero(candidates & ~engine.narrow.active)
+        if left_out.size:
+            pin.updateGeometryPlacements(qp.robot.model, qp.state.data, engine.geometry, every)
+            pin.computeDistances(engine.geometry, every)
+            values = np.array([r.min_distance for r in every.distanceResults])
+            d_min = dampath.kernels.group_minima(group, values, len(engine.names))
+            assert np.all(values[left_out] > d_min[group[left_out]] + engine.seam_band)
+        offered += int(candidates.sum())
+        left += left_out.size
+        q = q + scenario.dt * result.qdot
+    assert left > offered / 3, (left, offered)  # 44 % seen; 0 without the per-pair records
 
 
 def test_fast_path_equals_the_reference_at_random_states(scene, kaerot, rng):

@@ -148,3 +148,30 @@ def test_look_and_settle_on_the_channel_head(engine, rng):
             looked, active, values, group, d_min, 0.005, 0.02, 0.1, starts, stops, cand_b
         )
         assert np.array_equal(near_a, near_b) and np.array_equal(cand_a, cand_b)
+
+
+@settings(max_examples=50, deadline=None)
+@given(seeds, st.integers(1, 40))
+def test_records_skip_the_same_pairs(seed, count):
+    """Records.skip and record, native against reference: random pairs of 9 bodies in 4
+    groups (some of them self pairs), recorded at one pose, asked at another."""
+    rng = np.random.default_rng(seed)
+    body, group = rng.integers(0, 9, size=count), np.sort(rng.integers(0, 4, size=count))
+    is_self, extent = rng.random(count) < 0.2, rng.uniform(0.0, 0.5, size=9)
+    made = [m.Records(body, is_self, group, extent, 4, 0.005) for m in (native, reference)]
+    poses = [(rotations(rng, 9), rng.normal(scale=0.01, size=(9, 3))) for _ in range(2)]
+    measured = np.flatnonzero(rng.random(count) < 0.8)  # the others have no record
+    values = rng.uniform(0.0, 0.1, size=measured.size)
+    candidates = np.flatnonzero(rng.random(count) < 0.9)
+    masks = []
+    for records in made:
+        records.record(measured, values, *poses[0])
+        wanted = np.zeros(count, dtype=bool)
+        wanted[candidates] = True
+        records.skip(wanted, candidates, *poses[1])
+        masks.append(wanted)
+    assert np.array_equal(*masks)
+    kept = masks[0]
+    assert not kept[np.setdiff1d(np.arange(count), candidates)].any()
+    assert kept[candidates[np.isin(candidates, measured, invert=True)]].all()  # no record
+    assert kept[candidates[is_self[candidates]]].all()

@@ -119,6 +119,11 @@ class DistanceEngine:
         self._is_self_group = np.zeros(count, dtype=bool)
         self._is_self_group[pairs.group[pairs.is_self]] = True
         self._candidates = np.zeros(len(pairs.group), dtype=bool)
+        self._candidate_list = np.zeros(0, dtype=np.int64)  # flatnonzero(_candidates)
+        # per collision pair: its distance at its last measurement, its body's pose then
+        self.records = kernels.Records(
+            pairs.body, pairs.is_self, pairs.group, extent, count, self.seam_band
+        )
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -155,15 +160,18 @@ class DistanceEngine:
             )
         else:
             due = np.flatnonzero(self._has_pairs)
-        wanted = None
+        wanted = self._candidates.copy()
+        if self.coherent:  # candidates that cannot be within the band of their nearest now
+            self.records.skip(wanted, self._candidate_list, *placed)
         if due.size:
-            wanted = self._candidates.copy()
             self._look(due, placed, wanted)
         active, values = self.narrow.measure(wanted)
+        self.records.record(active, values, *placed)
         group = self.pairs.group[active]
         d_min = kernels.group_minima(group, values, len(self.names))
         if due.size:
             self._settle(due, active, values, group, d_min, placed)
+            self._candidate_list = np.flatnonzero(self._candidates)
             delta[due] = 0.0
         measured = np.isfinite(d_min)
         distance = np.where(measured, d_min, self.coherence.lower - delta)  # else: a bound

@@ -158,6 +158,5 @@ def build_pairs(
         names.append(f"{bodies[a].name}/{bodies[b].name}")
     reach_lower = np.concatenate([np.maximum(lower, 0.0), np.zeros(len(names) - lower.size)])
     table = np.array(rows, dtype=int).reshape(-1, 4)
-    return PairTable(
-        tuple(names), reach_lower, table[:, 0], table[:, 1], table[:, 2], table[:, 3].astype(bool)
-    )
+    group, body, other = (np.ascontiguousarray(table[:, i], dtype=np.int64) for i in range(3))
+    return PairTable(tuple(names), reach_lower, group, body, other, table[:, 3].astype(bool))

@@ -31,11 +31,13 @@ displacement = implementation.displacement
 due = implementation.due
 look = implementation.look
 settle = implementation.settle
+Records = implementation.Records
 group_minima = implementation.group_minima
 ranks = implementation.ranks
 
 __all__ = [
     "NATIVE",
+    "Records",
     "displacement",
     "due",
     "group_minima",

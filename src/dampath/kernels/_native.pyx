@@ -249,6 +249,76 @@ def settle(const long[::1] groups, const long[::1] active, const double[::1] val
     return near_out
 
 
+cdef class Records:
+    cdef const long[::1] body
+    cdef const long[::1] group
+    cdef const unsigned char[::1] is_self
+    cdef const double[::1] extent
+    cdef double[::1] last
+    cdef double[::1] delta
+    cdef double[::1] upper
+    cdef double[:, :, ::1] rotation_ref
+    cdef double[:, ::1] translation_ref
+    cdef double band
+
+    def __init__(self, body, is_self, group, extent, Py_ssize_t groups, double band):
+        count = body.shape[0]
+        self.body, self.group = body, group
+        self.is_self, self.extent = is_self.view(np.uint8), extent
+        self.last = np.full(count, NAN)
+        self.delta = np.zeros(count)
+        self.upper = np.zeros(groups)
+        self.rotation_ref = np.zeros((count, 3, 3))
+        self.translation_ref = np.zeros((count, 3))
+        self.band = band
+
+    def skip(self, wanted, const long[::1] candidates, const double[:, :, :] rotations,
+             const double[:, :] translations):
+        cdef unsigned char[::1] mark = wanted.view(np.uint8)
+        cdef const unsigned char[::1] is_self = self.is_self
+        cdef const long[::1] body = self.body, group = self.group
+        cdef double[::1] last = self.last, delta = self.delta, upper = self.upper
+        cdef double[:, :, ::1] R = self.rotation_ref
+        cdef double[:, ::1] T = self.translation_ref
+        cdef Py_ssize_t count = candidates.shape[0], k, c, b, i, j
+        cdef double d, dt, dr
+        for i in range(upper.shape[0]):
+            upper[i] = INFINITY
+        for k in range(count):  # the marked pairs with a record: displacement, upper bounds
+            c = candidates[k]
+            if not mark[c] or is_self[c] or last[c] != last[c]:
+                continue
+            b = body[c]
+            dt = 0.0
+            dr = 0.0
+            for i in range(3):
+                d = translations[b, i] - T[c, i]
+                dt += d * d
+                for j in range(3):
+                    d = rotations[b, i, j] - R[c, i, j]
+                    dr += d * d
+            delta[c] = sqrt(dt) + self.extent[b] * sqrt(dr) / 1.4142135623730951
+            if last[c] + delta[c] < upper[group[c]]:
+                upper[group[c]] = last[c] + delta[c]
+        for k in range(count):
+            c = candidates[k]
+            if mark[c] and not is_self[c] and last[c] == last[c]:
+                if last[c] - delta[c] > upper[group[c]] + self.band:
+                    mark[c] = 0
+
+    def record(self, const long[::1] measured, const double[::1] values,
+               const double[:, :, :] rotations, const double[:, :] translations):
+        cdef Py_ssize_t k, c, b, i, j
+        for k in range(measured.shape[0]):
+            c = measured[k]
+            b = self.body[c]
+            self.last[c] = values[k]
+            for i in range(3):
+                self.translation_ref[c, i] = translations[b, i]
+                for j in range(3):
+                    self.rotation_ref[c, i, j] = rotations[b, i, j]
+
+
 def due(delta, near, lower, has_pairs, double margin, double detection):
     return _due(delta, near.view(np.uint8), lower, has_pairs.view(np.uint8), margin, detection)
 

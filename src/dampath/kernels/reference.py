@@ -124,6 +124,66 @@ def due(
     return (stale | np.isnan(delta)) & has_pairs
 
 
+class Records:
+    """Per collision pair (C,): its distance at its last measurement (NaN: never) and its
+    body's pose then, for the bodies ``body`` (C,) of pairs in groups ``group`` (C,) (self
+    pairs ``is_self`` are not skipped), ``extent`` (B,) each body's rho (m)."""
+
+    def __init__(
+        self,
+        body: np.ndarray,
+        is_self: np.ndarray,
+        group: np.ndarray,
+        extent: np.ndarray,
+        groups: int,
+        band: float,
+    ) -> None:
+        count = body.size
+        self.body, self.is_self, self.group, self.extent = body, is_self, group, extent
+        self.groups, self.band = groups, band
+        self.last = np.full(count, np.nan)
+        self.rotation_ref = np.zeros((count, 3, 3))
+        self.translation_ref = np.zeros((count, 3))
+
+    def skip(
+        self,
+        wanted: np.ndarray,
+        candidates: np.ndarray,
+        rotations: np.ndarray,
+        translations: np.ndarray,
+    ) -> None:
+        """Unmark in ``wanted`` the pairs of ``candidates`` (indices, the only ones marked)
+        that cannot be within ``band`` of their group's minimum with the bodies now at
+        (``rotations``, ``translations``): a pair has moved
+        by at most delta since its record (the bound of :func:`displacement`), so it is
+        within ``last +- delta``; its group's minimum is at most U, the least
+        ``last + delta`` of the group's marked pairs; a pair with ``last - delta > U +
+        band`` is unmarked. Pairs with no record and self pairs stay marked."""
+        c = candidates[wanted[candidates] & ~self.is_self[candidates]]
+        c = c[np.isfinite(self.last[c])]
+        b, last = self.body[c], self.last[c]
+        dt = translations[b] - self.translation_ref[c]
+        dr = rotations[b] - self.rotation_ref[c]
+        delta = np.sqrt(np.einsum("ci,ci->c", dt, dt))
+        delta += self.extent[b] * np.sqrt(np.einsum("cij,cij->c", dr, dr)) / SQRT2
+        upper = np.full(self.groups, np.inf)
+        np.minimum.at(upper, self.group[c], last + delta)
+        wanted[c[last - delta > upper[self.group[c]] + self.band]] = False
+
+    def record(
+        self,
+        measured: np.ndarray,
+        values: np.ndarray,
+        rotations: np.ndarray,
+        translations: np.ndarray,
+    ) -> None:
+        """The pairs ``measured`` were found at ``values``, their bodies at these poses."""
+        body = self.body[measured]
+        self.last[measured] = values
+        self.rotation_ref[measured] = rotations[body]
+        self.translation_ref[measured] = translations[body]
+
+
 def bounds(
     rotations: np.ndarray,
     translations: np.ndarray,
