@@ -6,14 +6,22 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-EXTRAS := dev,cli,solvers,quadprog,viewer,service
+EXTRAS := native,dev,cli,solvers,quadprog,viewer,service
 
 .PHONY: demo test test-fast lint format bench images clean
 
-$(STAMP): pyproject.toml setup.py src/dampath/kernels/_native.pyx
+NATIVE_SOURCES := setup.py src/dampath/kernels/_native.pyx src/dampath/distances/_coal.pyx \
+	src/dampath/distances/_coal_core.hpp
+
+# The second install builds the compiled modules again in the environment itself, where
+# the coal wheel just installed is found (the C++ narrow phase is built against it).
+$(STAMP): pyproject.toml $(NATIVE_SOURCES)
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e '.[$(EXTRAS)]'
+	$(BIN)/python -m pip install --quiet --no-build-isolation --no-deps -e .
+	$(BIN)/python -c "import coal, dampath.distances._coal" 2>/dev/null \
+	  || echo "warning: the C++ narrow phase was not built; distances go through Pinocchio"
 	touch $(STAMP)
 
 demo: $(STAMP)

@@ -1,9 +1,47 @@
-"""Builds dampath's one compiled module, the tick's numeric kernels (Cython). Everything else
-is in pyproject.toml. If the module cannot be built, the package still installs and runs on
-the numpy reference kernels (slower; ``dampath.kernels.NATIVE`` is False)."""
+"""Builds dampath's compiled modules. Everything else is in pyproject.toml.
+
+- ``dampath.kernels._native``: the tick's numeric kernels (Cython). Without it the package
+  runs on the numpy reference kernels (slower; ``dampath.kernels.NATIVE`` is False).
+- ``dampath.distances._coal``: the narrow phase reached from C++ (Cython, C++17), built only
+  where the coal wheel is installed in the environment that builds (``pip install
+  --no-build-isolation``, as ``make`` does) and Eigen's headers are found (the ``native``
+  extra). Without it the narrow phase goes through Pinocchio's ``computeDistances``.
+
+Both are optional: a module that cannot be built is left out, and the package still
+installs.
+"""
+
+from pathlib import Path
 
 from Cython.Build import cythonize
 from setuptools import Extension, setup
+
+
+def coal_extension() -> Extension | None:
+    """The C++ narrow phase, compiled against the installed coal, or None."""
+    try:
+        import coal
+    except ImportError:
+        return None
+    prefix = Path(coal.__file__).resolve().parents[4]  # cmeel.prefix/lib/pythonX/site-packages
+    include, library = prefix / "include", prefix / "lib"
+    if not (include / "coal" / "distance.h").exists() or not (library / "libcoal.so").exists():
+        return None
+    eigen = include / "eigen3"
+    if not (eigen / "Eigen" / "Core").exists():
+        return None
+    return Extension(
+        "dampath.distances._coal",
+        ["src/dampath/distances/_coal.pyx"],
+        include_dirs=[str(include), str(eigen), "src/dampath/distances"],
+        library_dirs=[str(library)],
+        runtime_library_dirs=[str(library)],
+        libraries=["coal"],
+        language="c++",
+        extra_compile_args=["-O3", "-std=c++17", "-DNDEBUG", "-w"],
+        optional=True,
+    )
+
 
 kernels = Extension(
     "dampath.kernels._native",
@@ -11,4 +49,5 @@ kernels = Extension(
     extra_compile_args=["-O3"],
     optional=True,
 )
-setup(ext_modules=cythonize([kernels], language_level=3))
+modules = [kernels] + [m for m in [coal_extension()] if m is not None]
+setup(ext_modules=cythonize(modules, language_level=3))

@@ -4,8 +4,8 @@ the Python around them.
 On the demo path's consecutive states, each QP (daqp) tick is timed, and then, on the same
 state and with the pairs its engine measured, each native call it makes is timed again
 alone (on copies of its data), and each read of native results through the bindings
-(Pinocchio's joint placements, coal's distances and witness points and normals). What is
-left of the tick is Python and numpy around them. Medians per state, in us.
+(Pinocchio's joint placements). What is left of the tick is Python and numpy around
+them. Medians per state, in us. It needs the C++ narrow phase (``make`` builds it).
 
 Run by ``make bench`` (or ``python benchmarks/bench_breakdown.py [ticks]``); writes the
 breakdown section of ``README.md``.
@@ -23,16 +23,20 @@ import numpy as np
 import pinocchio as pin
 
 from dampath import benchmark
-from dampath.distances.narrow_phase import distance_data
+from dampath.distances.narrow_phase import CoalNarrowPhase
 from dampath.qp import NO_LOWER_BOUND, SOLVER_SETTINGS, VelocityIK
 from dampath.result import StepResult
 from dampath.scenario import Scenario, make_solver
 
 HERE = Path(__file__).resolve().parent
 CONFIG = HERE.parent / "configs" / "nozzle_dam.yaml"
-NATIVE = ("Pinocchio: Jacobians and kinematic Hessians", "Pinocchio: geometry placements")
-NATIVE += ("coal: the measured pairs (computeDistances)", "DAQP: the solve")
-READS = ("joint placements (oMi)", "coal's distances", "coal's witness points and normals")
+NATIVE = (
+    "Pinocchio: Jacobians and kinematic Hessians",
+    "coal from C++: the measured pairs",
+    "coal from C++: witness points and normals",
+    "DAQP: the solve",
+)
+READS = ("joint placements (oMi)",)
 TICK, REST = "the whole tick", "Python and numpy around them"
 
 
@@ -44,35 +48,24 @@ def _seconds(call: Callable[[], object]) -> float:
 
 class Parts:
     """The native calls and binding reads of one QP tick, replayed alone on copies of its
-    data: the joint Jacobians and Hessians at q, the placements, coal on the pairs its engine
-    measured (mask ``active``), DAQP on its problem, and the reads of the results."""
+    data: the joint Jacobians and Hessians at q, coal (from C++) on the pairs its engine
+    measured and the witnesses of its contacts, DAQP on its problem, and the read of the
+    joint placements."""
 
     def __init__(self, qp: VelocityIK) -> None:
-        assert qp.engine is not None
+        engine = qp.engine
+        assert engine is not None
+        if not isinstance(engine.narrow, CoalNarrowPhase):
+            raise RuntimeError("the breakdown needs the C++ narrow phase (make builds it)")
         self.model, self.data = qp.robot.model, qp.robot.model.createData()
-        self.geometry = qp.engine.narrow.geometry
-        self.gdata = distance_data(self.geometry)
-        self.active = np.ones(len(self.geometry.collisionPairs), dtype=bool)
+        self.coal = CoalNarrowPhase(engine.geometry, engine.n_bodies, engine.pairs).core
         self.placements = [self.data.oMi[j] for j in range(self.model.njoints)]
-        self.results = list(self.gdata.distanceResults)
 
-    def calls(self, q: np.ndarray, active: np.ndarray, result: StepResult) -> dict:
-        """The parts of the tick ``result`` at ``q``, as calls, by name."""
-        for k in np.flatnonzero(active != self.active).tolist():
-            if active[k]:
-                self.gdata.activateCollisionPair(k)
-            else:
-                self.gdata.deactivateCollisionPair(k)
-        self.active = active
-        model, data, geometry, gdata, results = (
-            self.model,
-            self.data,
-            self.geometry,
-            self.gdata,
-            self.results,
-        )
-        listed = np.flatnonzero(active).tolist()
-        contacts = result.problem.distances.contact_pair.tolist()
+    def calls(self, q: np.ndarray, poses: np.ndarray, measured: np.ndarray, result: StepResult):
+        """The parts of the tick ``result`` at ``q`` (the bodies at ``poses``, the collision
+        pairs ``measured``), as calls, by name."""
+        model, data, core = self.model, self.data, self.coal
+        contacts = result.problem.distances.contact_pair
         p, k = result.problem, len(result.problem.rows)
         sense = np.zeros(k + p.b.size, dtype=np.intc)
         sense[k:] = 5
@@ -83,14 +76,10 @@ class Parts:
                 pin.computeJointJacobians(model, data, q),
                 pin.computeJointKinematicHessians(model, data, q),
             ),
-            NATIVE[1]: lambda: pin.updateGeometryPlacements(model, data, geometry, gdata),
-            NATIVE[2]: lambda: pin.computeDistances(geometry, gdata),
+            NATIVE[1]: lambda: core.measure(poses, measured),
+            NATIVE[2]: lambda: core.witnesses(contacts),
             NATIVE[3]: lambda: daqp.solve(*qp, **SOLVER_SETTINGS["daqp"]),
             READS[0]: lambda: np.array([m.homogeneous for m in self.placements]),
-            READS[1]: lambda: np.array([results[j].min_distance for j in listed]),
-            READS[2]: lambda: np.array(
-                [v for j in contacts for v in (results[j].getNearestPoint1(), results[j].normal)]
-            ),
         }
 
 
@@ -110,7 +99,9 @@ def measure(ticks: int, block: int = 200, cold: int = 3) -> dict[str, float]:
             start = time.perf_counter()
             result = qp.step(q, twist, scenario.dt, target=pose)
             seconds = time.perf_counter() - start
-            replay.append((q, qp.engine.narrow.active.copy(), result))
+            engine = qp.engine
+            poses = qp.state.poses[engine._body_joint] @ engine._body_local
+            replay.append((q, poses, np.flatnonzero(engine.narrow.active), result))
             if i >= cold:
                 samples.setdefault(TICK, []).append(1e6 * seconds)
         calls = [parts.calls(*entry) for entry in replay]

@@ -3,14 +3,27 @@ soundness of the pairs filtered when the engine is built."""
 
 from __future__ import annotations
 
+import json
+import os
+import subprocess
+import sys
+
 import coal
 import numpy as np
 import pinocchio as pin
 import pytest
 
 import dampath
-from conftest import exact_engine
+from conftest import CONFIGS, exact_engine
+from dampath import TickState
 from dampath.distances import DistanceEngine, convex_shape
+from dampath.distances.narrow_phase import (
+    CoalNarrowPhase,
+    NarrowPhase,
+    _add_shape,
+    cpp_available,
+)
+from dampath.scenario import Scenario, make_solver, optimal_start
 from fcl_reference import FclDistances
 
 
@@ -208,3 +221,89 @@ def test_a_scene_out_of_reach_everywhere_has_no_collision_pair_and_works():
     assert exact.exact.all() and np.all(report.distance <= exact.distance + 1e-12)
     result = solver.step(q, np.zeros(6), 1e-3)
     assert str(result.status) == "solved" and not any("/far" in n for n in result.active_names)
+
+
+# -- the C++ narrow phase ----------------------------------------------------------------------
+
+
+needs_cpp = pytest.mark.skipif(
+    not cpp_available(), reason="the C++ narrow phase is not built (setup.py; make builds it)"
+)
+
+
+@needs_cpp
+def test_the_cpp_narrow_phase_equals_pinocchios_on_every_pair(engine):
+    """Every collision pair of the channel head (scene pairs and the payload's and links'
+    self pairs) at random configurations: coal from C++ gives Pinocchio's distances,
+    witness points and normals (the same calls on the same shapes: seen equal to the bit)."""
+    assert isinstance(engine.narrow, CoalNarrowPhase)
+    through_pinocchio = NarrowPhase(engine.geometry, engine.n_bodies, engine.pairs)
+    every = np.ones(len(engine.pairs.group), dtype=bool)
+    state = TickState(engine.robot)
+    cpp = CoalNarrowPhase(engine.geometry, engine.n_bodies, engine.pairs)
+    for q in configurations(engine.robot, 4, seed=3):
+        state.update(q)
+        poses = state.poses[engine._body_joint] @ engine._body_local
+        found = []
+        for narrow in (cpp, through_pinocchio):
+            narrow.place(state.model, state.data, poses)
+            pairs, values = narrow.measure(every.copy())
+            found.append((pairs, values, *narrow.witnesses(pairs, values)))
+        (pairs_a, *a), (pairs_b, *b) = found
+        assert np.array_equal(pairs_a, pairs_b) and pairs_a.size == every.size
+        for x, y in zip(a, b, strict=True):
+            assert np.abs(x - y).max() <= 1e-12
+
+
+def test_pinocchio_is_the_fallback(monkeypatch, scene, kaerot):
+    """DAMPATH_NARROW=pinocchio (or a C++ module missing, or built against another coal, or
+    a shape it has no twin for) gives the narrow phase through Pinocchio."""
+    monkeypatch.setenv("DAMPATH_NARROW", "pinocchio")
+    engine = DistanceEngine(kaerot.placed(scene.base_pose), scene)
+    assert type(engine.narrow) is NarrowPhase
+    with pytest.raises(NotImplementedError, match="Ellipsoid"):
+        _add_shape(object(), coal.Ellipsoid(0.1, 0.2, 0.3))
+
+
+TICKS = """
+import json, sys, numpy as np
+from dampath.scenario import Scenario, make_solver
+scenario = Scenario.from_yaml(sys.argv[1])
+qp = make_solver(scenario, "qp")
+print(type(qp.engine.narrow).__name__, file=sys.stderr)
+q = np.array(json.loads(sys.argv[2]))
+out = []
+for k in range(400):
+    pose, twist = scenario.path.at(k * scenario.dt)
+    result = qp.step(q, twist, scenario.dt, target=pose)
+    out.append([result.qdot.tolist(), result.active_names])
+    q = q + scenario.dt * result.qdot
+print(json.dumps(out))
+"""
+
+
+@needs_cpp
+def test_both_narrow_phases_give_the_same_ticks():
+    """The demo path's first 400 ticks with each narrow phase: the same joint velocities
+    (to 1e-12; seen equal to the bit) and the same active rows."""
+    scenario = Scenario.from_yaml(CONFIGS / "nozzle_dam.yaml")
+    start = optimal_start(
+        scenario, make_solver(scenario, "qp"), make_solver(scenario, "working-set")
+    )
+    runs = []
+    for narrow in ("cpp", "pinocchio"):
+        env = {**os.environ, "DAMPATH_NARROW": narrow}
+        args = [sys.executable, "-c", TICKS, str(CONFIGS / "nozzle_dam.yaml")]
+        done = subprocess.run(
+            [*args, json.dumps(start.q.tolist())],
+            capture_output=True,
+            text=True,
+            env=env,
+            check=True,
+        )
+        name = {"cpp": "CoalNarrowPhase", "pinocchio": "NarrowPhase"}[narrow]
+        assert done.stderr.strip().endswith(name)
+        runs.append(json.loads(done.stdout))
+    for (qdot_a, names_a), (qdot_b, names_b) in zip(*runs, strict=True):
+        assert names_a == names_b
+        assert np.abs(np.subtract(qdot_a, qdot_b)).max() <= 1e-12

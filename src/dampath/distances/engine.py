@@ -17,7 +17,7 @@ import pinocchio as pin
 from dampath import kernels
 from dampath.distances.broad_phase import BroadPhase
 from dampath.distances.coherence import Coherence
-from dampath.distances.narrow_phase import NarrowPhase
+from dampath.distances.narrow_phase import narrow_phase
 from dampath.distances.pairs import build_pairs
 from dampath.distances.report import DistanceReport
 from dampath.distances.rows import contact_rows
@@ -81,7 +81,7 @@ class DistanceEngine:
             [part.riders for part in scene.parts],
         )
         self.geometry = geometry
-        self.narrow = NarrowPhase(geometry, self.n_bodies, self.pairs)
+        self.narrow = narrow_phase(geometry, self.n_bodies, self.pairs)
         self.broad = BroadPhase(
             bodies, self.solids, self.pairs, self.seam_band, self.margin, self.detection_distance
         )
@@ -150,8 +150,8 @@ class DistanceEngine:
         """Distances at the configuration of ``state`` (a state of this engine's robot)."""
         if state.model is not self.robot.model:
             raise InputError("state belongs to another robot than this distance engine's")
-        self.narrow.place(state.model, state.data)
         poses = state.poses[self._body_joint] @ self._body_local  # the bodies in the world
+        self.narrow.place(state.model, state.data, poses)
         placed = (poses[:, :3, :3], poses[:, :3, 3])
         delta = self.coherence.moved(*placed)
         if self.coherent:

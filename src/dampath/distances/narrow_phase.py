@@ -1,7 +1,17 @@
-"""The narrow phase: coal's exact distances of chosen collision pairs, in one native call."""
+"""The narrow phase: coal's exact distances of chosen collision pairs, in one native call.
+
+Two implementations with one interface: :class:`CoalNarrowPhase` reaches coal from C++
+(``dampath.distances._coal``, built where the coal wheel's headers are found: setup.py)
+and reads the witnesses there; :class:`NarrowPhase` goes through Pinocchio's
+``computeDistances`` and reads coal's results through the bindings. Both make the same
+calls of coal on the same shapes (one ``ComputeDistance`` and one request per pair, GJK to
+``GJK_TOLERANCE`` from coal's fixed guess); :func:`narrow_phase` takes the first one
+available. ``DAMPATH_NARROW=pinocchio`` forces the second.
+"""
 
 from __future__ import annotations
 
+import os
 import warnings
 
 import coal
@@ -33,13 +43,12 @@ class NarrowPhase:
     """Coal, through Pinocchio, over a geometry model of bodies and solids.
 
     ``geometry`` holds the robot's bodies first (``n_bodies`` of them), then the scene's
-    solids; the collision pairs of ``pairs`` are added to it in their order, so collision
-    pair k of the table is coal's pair k. Pairs are switched on only when asked for.
+    solids, and the collision pairs of ``pairs`` in their order (:func:`narrow_phase`), so
+    collision pair k of the table is coal's pair k. Pairs are switched on only when asked
+    for.
     """
 
     def __init__(self, geometry: pin.GeometryModel, n_bodies: int, pairs: PairTable) -> None:
-        for body, other in zip(pairs.body.tolist(), pairs.other.tolist(), strict=True):
-            geometry.addCollisionPair(pin.CollisionPair(body, other))
         self.geometry = geometry
         self.n_bodies = n_bodies
         self.data = distance_data(geometry)
@@ -52,8 +61,9 @@ class NarrowPhase:
         self._indices = np.zeros(0, dtype=np.int64)
         self._listed: list[int] = []
 
-    def place(self, model: pin.Model, data: pin.Data) -> None:
-        """Update the shapes' placements from the kinematics in ``data``."""
+    def place(self, model: pin.Model, data: pin.Data, poses: np.ndarray) -> None:
+        """Update the shapes' placements from the kinematics in ``data`` (``poses``, the
+        bodies' world poses (B, 4, 4), are the same placements; unused here)."""
         pin.updateGeometryPlacements(model, data, self.geometry, self.data)
 
     def measure(self, wanted: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
@@ -85,3 +95,85 @@ class NarrowPhase:
         ).reshape(-1, 2, 3)
         first, normal = read[:, 0], read[:, 1]
         return first, first + distances[:, None] * normal, normal
+
+
+class CoalNarrowPhase:
+    """coal from C++ over the shapes of ``geometry`` (the robot's ``n_bodies`` bodies first,
+    then the scene's solids, which stand at the identity) and the collision pairs of
+    ``pairs``, with :class:`NarrowPhase`'s interface; the bodies' world poses come with
+    :meth:`place`."""
+
+    def __init__(self, geometry: pin.GeometryModel, n_bodies: int, pairs: PairTable) -> None:
+        from dampath.distances import _coal
+
+        self.geometry, self.n_bodies = geometry, n_bodies
+        self.core = _coal.Pairs()
+        for k in range(geometry.ngeoms):
+            _add_shape(self.core, geometry.geometryObjects[k].geometry)
+        for body, other in zip(pairs.body.tolist(), pairs.other.tolist(), strict=True):
+            self.core.pair(body, other, GJK_TOLERANCE)
+        self.active = np.zeros(len(pairs.group), dtype=bool)
+        self._indices = np.zeros(0, dtype=np.int64)
+        self._poses = np.tile(np.eye(4), (n_bodies, 1, 1))
+
+    def place(self, model: pin.Model, data: pin.Data, poses: np.ndarray) -> None:
+        """The bodies' world poses ``poses`` (B, 4, 4) for the next measure."""
+        self._poses = np.ascontiguousarray(poses, dtype=float)
+
+    def measure(self, wanted: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+        """As :meth:`NarrowPhase.measure`."""
+        if wanted is not None:
+            self.active = wanted
+            self._indices = np.flatnonzero(wanted)
+        return self._indices, self.core.measure(self._poses, self._indices)
+
+    def witnesses(
+        self, pairs: np.ndarray, distances: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """As :meth:`NarrowPhase.witnesses`."""
+        first, normal = self.core.witnesses(np.ascontiguousarray(pairs, dtype=np.int64))
+        return first, first + distances[:, None] * normal, normal
+
+
+def _add_shape(core: object, shape: coal.CollisionGeometry) -> None:
+    """Add to ``core`` the C++ twin of a coal shape, or NotImplementedError."""
+    if isinstance(shape, coal.Sphere):
+        core.sphere(shape.radius)
+    elif isinstance(shape, coal.Capsule):
+        core.capsule(shape.radius, 2.0 * shape.halfLength)
+    elif isinstance(shape, coal.Cylinder):
+        core.cylinder(shape.radius, 2.0 * shape.halfLength)
+    elif isinstance(shape, coal.Box):
+        core.box(*(2.0 * np.asarray(shape.halfSide, dtype=float)).tolist())
+    elif type(shape) is coal.Convex:
+        points = np.asarray(shape.points(), dtype=float).reshape(-1, 3)
+        triangles = [shape.polygons(i) for i in range(shape.num_polygons)]
+        faces = np.array([[t[0], t[1], t[2]] for t in triangles], dtype=np.int64).reshape(-1, 3)
+        core.convex(np.ascontiguousarray(points), faces)
+    else:
+        raise NotImplementedError(f"no C++ twin for coal.{type(shape).__name__}")
+
+
+def cpp_available() -> bool:
+    """Whether the C++ narrow phase is built, against the coal in use."""
+    try:
+        from dampath.distances import _coal
+    except ImportError:
+        return False
+    return coal.__version__ == _coal.BUILT_WITH
+
+
+def narrow_phase(
+    geometry: pin.GeometryModel, n_bodies: int, pairs: PairTable
+) -> NarrowPhase | CoalNarrowPhase:
+    """The C++ narrow phase when it is available and holds every shape of ``geometry``;
+    else Pinocchio's. The collision pairs of ``pairs`` are added to ``geometry`` first, in
+    their order (the model then holds what either one measures)."""
+    for body, other in zip(pairs.body.tolist(), pairs.other.tolist(), strict=True):
+        geometry.addCollisionPair(pin.CollisionPair(body, other))
+    if os.environ.get("DAMPATH_NARROW") != "pinocchio" and cpp_available():
+        try:
+            return CoalNarrowPhase(geometry, n_bodies, pairs)
+        except NotImplementedError:  # a shape with no C++ twin
+            pass
+    return NarrowPhase(geometry, n_bodies, pairs)
