@@ -11,8 +11,8 @@ without obstacles (joint limits only, like for like with Pink), Pink's ``solve_i
 obstacles (one ``Configuration`` kept and updated, as Pink's users run
 it), Pink with its ``SelfCollisionBarrier`` over the same geometry model and pairs, and the
 *native floor*: the native calls a tick cannot avoid (joint Jacobians and kinematic
-Hessians, geometry placements, coal on the pairs the QP's engine measured at that state,
-DAQP on the QP's problem), timed in the same run right after the QP's tick.
+Hessians, coal on the pairs the QP's engine measured at that state, reached as the engine
+reaches it, DAQP on the QP's problem), timed in the same run right after the QP's tick.
 
 Scaling: the QP tick against the number of collision pairs (the channel head's facet
 tolerance) and against the number of joints (serial chains in a room of boxes).
@@ -38,7 +38,7 @@ import qpsolvers
 import yaml
 
 from dampath import kernels
-from dampath.distances.narrow_phase import distance_data
+from dampath.distances.narrow_phase import CoalNarrowPhase, distance_data
 from dampath.qp import NO_LOWER_BOUND, SOLVER_SETTINGS, VelocityIK
 from dampath.result import StepResult
 from dampath.robots.robot import Robot
@@ -70,19 +70,25 @@ def path_states(scenario: Scenario, ticks: int) -> list[State]:
 
 class NativeFloor:
     """The native calls of a QP tick, on copies of its data, with the pairs its engine
-    measured and the problem it solved (both taken outside the timed span)."""
+    measured and the problem it solved (both taken outside the timed span): the joint
+    Jacobians and kinematic Hessians, coal on those pairs as the engine reaches it (from
+    C++, or through Pinocchio's placements and ``computeDistances``), and DAQP."""
 
     def __init__(self, qp: VelocityIK) -> None:
         self.model = qp.robot.model
         self.data = self.model.createData()
-        self.geometry = qp.engine.geometry if qp.engine is not None else None
-        self.gdata = distance_data(self.geometry) if self.geometry is not None else None
-        count = len(self.geometry.collisionPairs) if self.geometry is not None else 0
-        self.active = np.ones(count, dtype=bool)
+        self.engine = qp.engine
+        self.core = self.gdata = None
+        if isinstance(getattr(qp.engine, "narrow", None), CoalNarrowPhase):
+            self.core = CoalNarrowPhase(qp.engine.geometry, qp.engine.n_bodies, qp.engine.pairs)
+        elif qp.engine is not None:
+            self.gdata = distance_data(qp.engine.geometry)
+            self.active = np.ones(len(qp.engine.geometry.collisionPairs), dtype=bool)
 
     def seconds(self, state: State, wanted: np.ndarray, result: StepResult) -> float:
         """Time of the native calls of the tick ``result`` solved at ``state``, coal on the
         collision pairs ``wanted`` (mask)."""
+        engine, measured, poses = self.engine, np.flatnonzero(wanted), None
         if self.gdata is not None:
             for k in np.flatnonzero(wanted != self.active).tolist():
                 switch = (
@@ -92,6 +98,10 @@ class NativeFloor:
                 )
                 switch(k)
             self.active = wanted.copy()
+        if self.core is not None:
+            pin.forwardKinematics(self.model, self.data, state[0])
+            joints = np.array([m.homogeneous for m in self.data.oMi])
+            poses = np.ascontiguousarray(joints[engine._body_joint] @ engine._body_local)
         problem = result.problem
         k = len(problem.rows)
         A = np.vstack([problem.rows.G, problem.J])
@@ -102,9 +112,11 @@ class NativeFloor:
         start = time.perf_counter()
         pin.computeJointJacobians(self.model, self.data, state[0])
         pin.computeJointKinematicHessians(self.model, self.data, state[0])
-        if self.gdata is not None:
-            pin.updateGeometryPlacements(self.model, self.data, self.geometry, self.gdata)
-            pin.computeDistances(self.geometry, self.gdata)
+        if self.core is not None:
+            self.core.core.measure(poses, measured)
+        elif self.gdata is not None:
+            pin.updateGeometryPlacements(self.model, self.data, engine.geometry, self.gdata)
+            pin.computeDistances(engine.geometry, self.gdata)
         daqp.solve(problem.M, problem.c, A, upper, lower, sense, **SOLVER_SETTINGS["daqp"])
         return time.perf_counter() - start
 
