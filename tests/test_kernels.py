@@ -158,7 +158,7 @@ def test_records_skip_the_same_pairs(seed, count):
     rng = np.random.default_rng(seed)
     body, group = rng.integers(0, 9, size=count), np.sort(rng.integers(0, 4, size=count))
     is_self, extent = rng.random(count) < 0.2, rng.uniform(0.0, 0.5, size=9)
-    made = [m.Records(body, is_self, group, extent, 4, 0.005) for m in (native, reference)]
+    made = [m.Records(body, is_self, group, extent, 4) for m in (native, reference)]
     poses = [(rotations(rng, 9), rng.normal(scale=0.01, size=(9, 3))) for _ in range(2)]
     measured = np.flatnonzero(rng.random(count) < 0.8)  # the others have no record
     values = rng.uniform(0.0, 0.1, size=measured.size)
@@ -168,7 +168,7 @@ def test_records_skip_the_same_pairs(seed, count):
         records.record(measured, values, *poses[0])
         wanted = np.zeros(count, dtype=bool)
         wanted[candidates] = True
-        records.skip(wanted, candidates, *poses[1])
+        records.skip(wanted, candidates, *poses[1], 0.005)
         masks.append(wanted)
     assert np.array_equal(*masks)
     kept = masks[0]

@@ -121,9 +121,7 @@ class DistanceEngine:
         self._candidates = np.zeros(len(pairs.group), dtype=bool)
         self._candidate_list = np.zeros(0, dtype=np.int64)  # flatnonzero(_candidates)
         # per collision pair: its distance at its last measurement, its body's pose then
-        self.records = kernels.Records(
-            pairs.body, pairs.is_self, pairs.group, extent, count, self.seam_band
-        )
+        self.records = kernels.Records(pairs.body, pairs.is_self, pairs.group, extent, count)
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -162,7 +160,7 @@ class DistanceEngine:
             due = np.flatnonzero(self._has_pairs)
         wanted = self._candidates.copy()
         if self.coherent:  # candidates that cannot be within the band of their nearest now
-            self.records.skip(wanted, self._candidate_list, *placed)
+            self.records.skip(wanted, self._candidate_list, *placed, self.seam_band)
         if due.size:
             self._look(due, placed, wanted)
         active, values = self.narrow.measure(wanted)
@@ -208,6 +206,9 @@ class DistanceEngine:
         if scene.size:
             lower, far = self.broad.look(placed, self._start, self._stop, scene, wanted)
             self.coherence.looked(scene[far], *placed, lower[far], False)
+        if self.coherent:  # of the new candidates, those that their records rule out
+            fresh = looked[wanted[looked]]
+            self.records.skip(wanted, fresh, *placed, self.seam_band + self.margin)
 
     def _settle(
         self,

@@ -259,9 +259,8 @@ cdef class Records:
     cdef double[::1] upper
     cdef double[:, :, ::1] rotation_ref
     cdef double[:, ::1] translation_ref
-    cdef double band
 
-    def __init__(self, body, is_self, group, extent, Py_ssize_t groups, double band):
+    def __init__(self, body, is_self, group, extent, Py_ssize_t groups):
         count = body.shape[0]
         self.body, self.group = body, group
         self.is_self, self.extent = is_self.view(np.uint8), extent
@@ -270,10 +269,9 @@ cdef class Records:
         self.upper = np.zeros(groups)
         self.rotation_ref = np.zeros((count, 3, 3))
         self.translation_ref = np.zeros((count, 3))
-        self.band = band
 
     def skip(self, wanted, const long[::1] candidates, const double[:, :, :] rotations,
-             const double[:, :] translations):
+             const double[:, :] translations, double band):
         cdef unsigned char[::1] mark = wanted.view(np.uint8)
         cdef const unsigned char[::1] is_self = self.is_self
         cdef const long[::1] body = self.body, group = self.group
@@ -303,7 +301,7 @@ cdef class Records:
         for k in range(count):
             c = candidates[k]
             if mark[c] and not is_self[c] and last[c] == last[c]:
-                if last[c] - delta[c] > upper[group[c]] + self.band:
+                if last[c] - delta[c] > upper[group[c]] + band:
                     mark[c] = 0
 
     def record(self, const long[::1] measured, const double[::1] values,

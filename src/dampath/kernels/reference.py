@@ -136,11 +136,10 @@ class Records:
         group: np.ndarray,
         extent: np.ndarray,
         groups: int,
-        band: float,
     ) -> None:
         count = body.size
         self.body, self.is_self, self.group, self.extent = body, is_self, group, extent
-        self.groups, self.band = groups, band
+        self.groups = groups
         self.last = np.full(count, np.nan)
         self.rotation_ref = np.zeros((count, 3, 3))
         self.translation_ref = np.zeros((count, 3))
@@ -151,6 +150,7 @@ class Records:
         candidates: np.ndarray,
         rotations: np.ndarray,
         translations: np.ndarray,
+        band: float,
     ) -> None:
         """Unmark in ``wanted`` the pairs of ``candidates`` (indices, the only ones marked)
         that cannot be within ``band`` of their group's minimum with the bodies now at
@@ -168,7 +168,7 @@ class Records:
         delta += self.extent[b] * np.sqrt(np.einsum("cij,cij->c", dr, dr)) / SQRT2
         upper = np.full(self.groups, np.inf)
         np.minimum.at(upper, self.group[c], last + delta)
-        wanted[c[last - delta > upper[self.group[c]] + self.band]] = False
+        wanted[c[last - delta > upper[self.group[c]] + band]] = False
 
     def record(
         self,
