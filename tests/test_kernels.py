@@ -175,3 +175,21 @@ def test_records_skip_the_same_pairs(seed, count):
     assert not kept[np.setdiff1d(np.arange(count), candidates)].any()
     assert kept[candidates[np.isin(candidates, measured, invert=True)]].all()  # no record
     assert kept[candidates[is_self[candidates]]].all()
+
+
+@settings(max_examples=100, deadline=None)
+@given(seeds, st.integers(0, 10), st.sampled_from([0.0, 1e-9, 1e-3, 1.0, np.nan, np.inf]))
+def test_misses_as_the_reference(seed, k, push):
+    """An answer near the boundary of random rows, pushed out by ``push``: native and
+    reference say alike whether it misses (NaN, inf and over-fast answers included)."""
+    rng = np.random.default_rng(seed)
+    n = 8
+    x = rng.normal(size=n)
+    G, A = rng.normal(size=(k, n)), rng.normal(size=(6, n))
+    h, b = G @ x + rng.uniform(0, 1e-3, size=k), A @ x
+    x[rng.integers(n)] += push
+    for speed in (1e4, 0.5):
+        args = (G, h, A, b, x, 1e-9, speed)
+        assert native.misses(*args) == reference.misses(*args)
+    if push != 1e-9:  # at the tolerance itself either answer is right
+        assert native.misses(G, h, A, b, x, 1e-9, 1e4) == (push != 0.0)

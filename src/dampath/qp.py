@@ -28,6 +28,7 @@ import daqp
 import numpy as np
 import qpsolvers
 
+from dampath import kernels
 from dampath.errors import ConfigError
 from dampath.problem import TickProblem
 from dampath.result import StepResult, StepStatus, result_of
@@ -120,20 +121,15 @@ class VelocityIK(IKSolver):
         finite, not bounded, or misses a row or the task by more than the backend's
         tolerance (``ROW_TOLERANCE``, relative to 1 + |h|)."""
         solve = self._daqp if self.solver == "daqp" else self._qpsolvers
-        G, h, A, b = qp.G, qp.h, qp.A, qp.b
         try:
             found = solve(qp)
         except Exception:  # noqa: BLE001 -- a backend's own exception becomes a status
             return None
         if found is None:
             return None
-        x = found[0]
         tolerance = ROW_TOLERANCE.get(self.solver, DEFAULT_ROW_TOLERANCE)
-        if not np.isfinite(x).all() or np.abs(x).max(initial=0.0) > MAX_SPEED:
-            return None
-        if np.any(G @ x - h > tolerance * (1.0 + np.abs(h))):
-            return None
-        if np.any(np.abs(A @ x - b) > tolerance * (1.0 + np.abs(b))):
+        x = np.asarray(found[0], dtype=float)
+        if kernels.misses(qp.G, qp.h, qp.A, qp.b, x, tolerance, MAX_SPEED):
             return None
         return found
 

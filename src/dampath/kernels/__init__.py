@@ -30,6 +30,7 @@ potential = implementation.potential
 displacement = implementation.displacement
 due = implementation.due
 look = implementation.look
+misses = implementation.misses
 settle = implementation.settle
 Records = implementation.Records
 group_minima = implementation.group_minima
@@ -43,6 +44,7 @@ __all__ = [
     "group_minima",
     "look",
     "manipulability",
+    "misses",
     "pair_rows",
     "point_rows",
     "potential",

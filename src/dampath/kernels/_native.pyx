@@ -249,6 +249,30 @@ def settle(const long[::1] groups, const long[::1] active, const double[::1] val
     return near_out
 
 
+def misses(const double[:, :] G, const double[:] h, const double[:, :] A, const double[:] b,
+           const double[:] x, double tolerance, double max_speed):
+    cdef Py_ssize_t n = x.shape[0], i, c
+    cdef double acc, bound
+    for c in range(n):
+        if not (x[c] == x[c]) or x[c] > max_speed or x[c] < -max_speed:  # NaN or too fast
+            return True
+    for i in range(G.shape[0]):
+        acc = -h[i]
+        for c in range(n):
+            acc += G[i, c] * x[c]
+        bound = tolerance * (1.0 + (h[i] if h[i] >= 0.0 else -h[i]))
+        if not acc <= bound:
+            return True
+    for i in range(A.shape[0]):
+        acc = -b[i]
+        for c in range(n):
+            acc += A[i, c] * x[c]
+        bound = tolerance * (1.0 + (b[i] if b[i] >= 0.0 else -b[i]))
+        if not (acc <= bound and -acc <= bound):
+            return True
+    return False
+
+
 cdef class Records:
     cdef const long[::1] body
     cdef const long[::1] group

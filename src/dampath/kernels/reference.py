@@ -124,6 +124,24 @@ def due(
     return (stale | np.isnan(delta)) & has_pairs
 
 
+def misses(
+    G: np.ndarray,
+    h: np.ndarray,
+    A: np.ndarray,
+    b: np.ndarray,
+    x: np.ndarray,
+    tolerance: float,
+    max_speed: float,
+) -> bool:
+    """Whether ``x`` is not an answer of ``G x <= h, A x = b``: not finite, a component
+    beyond ``max_speed``, or a row missed by more than ``tolerance (1 + |rhs|)``."""
+    if not np.isfinite(x).all() or np.abs(x).max(initial=0.0) > max_speed:
+        return True
+    if not np.all(G @ x - h <= tolerance * (1.0 + np.abs(h))):
+        return True
+    return not np.all(np.abs(A @ x - b) <= tolerance * (1.0 + np.abs(b)))
+
+
 class Records:
     """Per collision pair (C,): its distance at its last measurement (NaN: never) and its
     body's pose then, for the bodies ``body`` (C,) of pairs in groups ``group`` (C,) (self
