@@ -193,3 +193,27 @@ def test_misses_as_the_reference(seed, k, push):
         assert native.misses(*args) == reference.misses(*args)
     if push != 1e-9:  # at the tolerance itself either answer is right
         assert native.misses(G, h, A, b, x, 1e-9, 1e4) == (push != 0.0)
+
+
+@settings(max_examples=100, deadline=None)
+@given(seeds, st.sampled_from(["good", "nan", "inf", "far", "row", "skew", "mirror"]))
+def test_pose_fault_as_the_reference(seed, fault):
+    """A rigid pose, spoilt one way or not at all: native and reference find the same
+    fault, and the one expected."""
+    rng = np.random.default_rng(seed)
+    pose = np.eye(4)
+    pose[:3, :3], pose[:3, 3] = rotations(rng, 1)[0], rng.uniform(-999, 999, size=3)
+    i, j = rng.integers(3), rng.integers(3)
+    if fault in ("nan", "inf"):
+        pose[rng.integers(4), rng.integers(4)] = np.nan if fault == "nan" else -np.inf
+    elif fault == "far":
+        pose[i, 3] = 1000.5
+    elif fault == "row":
+        pose[3, j] = 1e-12
+    elif fault == "skew":
+        pose[i, j] += 1e-5
+    elif fault == "mirror":
+        pose[:3, j] *= -1.0
+    expected = {"good": 0, "nan": 1, "inf": 1, "far": 2, "row": 2, "skew": 3, "mirror": 3}
+    found = native.pose_fault(pose, 1000.0, 1e-6)
+    assert found == reference.pose_fault(pose, 1000.0, 1e-6) == expected[fault]

@@ -253,3 +253,17 @@ def test_joint_limits_alone_have_no_names_beyond_the_robot(kaerot):
     limits = JointLimits(kaerot, 0.5)
     assert len(limits.names) == 16 and limits.names[:2] == ("joint1/min", "joint1/max")
     assert limits.names[-2:] == ("platform/min", "platform/max")
+
+
+def test_distance_row_names_follow_the_pair_and_the_rank():
+    """Local id p + (r - 1) P names the r-th contact of monitored pair p (of P)."""
+    limit = DistanceLimits(("link3/bowl", "link5/manway"), 0.02, 0.5)
+    names = [limit.row_name(k) for k in (5, 0, 1, 2, 3, 4)]  # out of order: grown on demand
+    assert names == [
+        "link5/manway~3",
+        "link3/bowl",
+        "link5/manway",
+        "link3/bowl~2",
+        "link5/manway~2",
+        "link3/bowl~3",
+    ]

@@ -194,16 +194,14 @@ class DistanceLimits:
         self.names = pair_names
         self.safety = safety
         self.gain = gain
-        self._row_names: dict[int, str] = {}  # local id -> row name, filled as rows appear
+        self._row_names = list(pair_names)  # by local id; grown a rank at a time
 
     def row_name(self, local: int) -> str:
         """The name of local id ``local``: ``link3/bowl``, ``link3/bowl~2``..."""
-        name = self._row_names.get(local)
-        if name is None:
-            rank, group = divmod(local, len(self.names))
-            name = self.names[group] + (f"~{rank + 1}" if rank else "")
-            self._row_names[local] = name
-        return name
+        while local >= len(self._row_names):
+            rank = len(self._row_names) // len(self.names) + 1
+            self._row_names += [f"{name}~{rank}" for name in self.names]
+        return self._row_names[local]
 
     def rows(self, state: TickState, dt: float) -> Rows:
         report = state.distances
@@ -214,9 +212,10 @@ class DistanceLimits:
         local = report.contact_group + len(self.names) * (report.contact_rank - 1)
         order = np.argsort(local, kind="stable")
         local = local[order]
-        pair_names = self.names
+        self.row_name(int(local[-1]))  # the names up to the largest id
+        table, pair_names = self._row_names, self.names
         family = tuple([pair_names[g] for g in report.contact_group[order].tolist()])
-        names = tuple([self.row_name(k) for k in local.tolist()])
+        names = tuple([table[k] for k in local.tolist()])
         value = self.safety - report.contact_distance[order]
         gains = np.full(value.size, self.gain)
         h = (-self.gain / dt) * value

@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from dampath import kernels
 from dampath.errors import InputError
 from dampath.robots.robot import Robot
 from dampath.state import TickState
@@ -24,24 +25,27 @@ def pose_error(pose: np.ndarray, target: np.ndarray) -> np.ndarray:
     return error
 
 
-IDENTITY = np.eye(3)
+#: The bounds a target pose is held to: translation (m), and R R^T = I entry by entry.
+REACH, ORTHONORMAL = 1000.0, 1e-6
+POSE_FAULTS = {
+    1: "target must be a finite 4x4 pose",
+    2: f"target must be a rigid transform within {REACH:g} m, last row [0 0 0 1]",
+    3: "target rotation must be orthonormal with determinant +1",
+}
 
 
 def check_target(target: object) -> np.ndarray:
-    """A 4x4 rigid transform (finite, orthonormal rotation) or InputError."""
+    """A 4x4 rigid transform (finite, within ``REACH`` of the origin, last row [0 0 0 1],
+    rotation orthonormal to ``ORTHONORMAL`` with determinant +1) or InputError."""
     try:
         pose = np.asarray(target, dtype=float)
     except (TypeError, ValueError) as exc:
         raise InputError(f"target must be a 4x4 pose, got {target!r}") from exc
-    if pose.shape != (4, 4) or not np.isfinite(pose).all():
+    if pose.shape != (4, 4):
         raise InputError(f"target must be a finite 4x4 pose, got shape {pose.shape}")
-    if np.abs(pose[:3, 3]).max() > 1000.0 or np.any(pose[3] != (0.0, 0.0, 0.0, 1.0)):
-        raise InputError("target must be a rigid transform within 1000 m, last row [0 0 0 1]")
-    rotation = pose[:3, :3]
-    (a, b, c), (d, e, f), (g, h, i) = rotation.tolist()
-    determinant = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
-    if np.abs(rotation @ rotation.T - IDENTITY).max() > 1e-6 or determinant < 0.0:
-        raise InputError("target rotation must be orthonormal with determinant +1")
+    fault = kernels.pose_fault(pose, REACH, ORTHONORMAL)
+    if fault:
+        raise InputError(POSE_FAULTS[fault])
     return pose
 
 

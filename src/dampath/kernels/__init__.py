@@ -31,6 +31,7 @@ displacement = implementation.displacement
 due = implementation.due
 look = implementation.look
 misses = implementation.misses
+pose_fault = implementation.pose_fault
 settle = implementation.settle
 Records = implementation.Records
 group_minima = implementation.group_minima
@@ -47,6 +48,7 @@ __all__ = [
     "misses",
     "pair_rows",
     "point_rows",
+    "pose_fault",
     "potential",
     "ranks",
     "reference",

@@ -249,6 +249,31 @@ def settle(const long[::1] groups, const long[::1] active, const double[::1] val
     return near_out
 
 
+def pose_fault(const double[:, :] pose, double reach, double orthonormal):
+    cdef Py_ssize_t i, j, k
+    cdef double acc, det
+    for i in range(4):
+        for j in range(4):
+            if not (pose[i, j] - pose[i, j] == 0.0):  # NaN or infinite
+                return 1
+    for i in range(3):
+        if not (-reach <= pose[i, 3] <= reach):
+            return 2
+    if pose[3, 0] != 0.0 or pose[3, 1] != 0.0 or pose[3, 2] != 0.0 or pose[3, 3] != 1.0:
+        return 2
+    for i in range(3):
+        for j in range(3):
+            acc = -1.0 if i == j else 0.0
+            for k in range(3):
+                acc += pose[i, k] * pose[j, k]
+            if not (-orthonormal <= acc <= orthonormal):
+                return 3
+    det = (pose[0, 0] * (pose[1, 1] * pose[2, 2] - pose[1, 2] * pose[2, 1])
+           - pose[0, 1] * (pose[1, 0] * pose[2, 2] - pose[1, 2] * pose[2, 0])
+           + pose[0, 2] * (pose[1, 0] * pose[2, 1] - pose[1, 1] * pose[2, 0]))
+    return 3 if det < 0.0 else 0
+
+
 def misses(const double[:, :] G, const double[:] h, const double[:, :] A, const double[:] b,
            const double[:] x, double tolerance, double max_speed):
     cdef Py_ssize_t n = x.shape[0], i, c

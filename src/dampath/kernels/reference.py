@@ -124,6 +124,20 @@ def due(
     return (stale | np.isnan(delta)) & has_pairs
 
 
+def pose_fault(pose: np.ndarray, reach: float, orthonormal: float) -> int:
+    """What is wrong with a 4x4 ``pose`` as a rigid transform: 0 nothing, 1 not finite, 2 a
+    translation beyond ``reach`` (m) or a last row other than [0 0 0 1], 3 a rotation
+    farther than ``orthonormal`` from R R^T = I (any entry) or with determinant < 0."""
+    if not np.isfinite(pose).all():
+        return 1
+    if np.abs(pose[:3, 3]).max() > reach or np.any(pose[3] != (0.0, 0.0, 0.0, 1.0)):
+        return 2
+    rotation = pose[:3, :3]
+    if np.abs(rotation @ rotation.T - np.eye(3)).max() > orthonormal:
+        return 3
+    return 3 if np.linalg.det(rotation) < 0.0 else 0
+
+
 def misses(
     G: np.ndarray,
     h: np.ndarray,
