@@ -103,13 +103,16 @@ def test_displacement_and_due(seed, groups):
 
 @settings(max_examples=50, deadline=None)
 @given(st.lists(st.tuples(st.integers(0, 4), st.floats(-1.0, 1.0)), max_size=30))
-def test_group_minima_and_ranks(entries):
+def test_group_minima_contacts_and_ranks(entries):
     group = np.array([g for g, _ in entries], dtype=np.int64)
     values = np.array([v for _, v in entries], dtype=float)
-    assert np.array_equal(
-        native.group_minima(group, values, 5), reference.group_minima(group, values, 5)
-    )
-    assert np.array_equal(native.ranks(group, values), reference.ranks(group, values))
+    d_min = native.group_minima(group, values, 5)
+    assert np.array_equal(d_min, reference.group_minima(group, values, 5))
+    for detection, band in ((2.0, 9.0), (0.3, 0.2)):  # every entry a contact; some of them
+        found = native.contacts(group, values, d_min, detection, band)
+        expected = reference.contacts(group, values, d_min, detection, band)
+        assert all(np.array_equal(a, b) for a, b in zip(found, expected, strict=True))
+    assert np.array_equal(found[0], np.flatnonzero((values < 0.3) & (values <= d_min[group] + 0.2)))
     for g in set(group.tolist()):  # and the ranks are those of a sort
         members = np.flatnonzero(group == g)
         order = members[np.lexsort((members, values[members]))]

@@ -87,6 +87,7 @@ class DistanceEngine:
         )
         self._joint = np.array([o.parentJoint for o in geometry.geometryObjects])
         self._body_joint = self._joint[: self.n_bodies]
+        self._pair_joints = self._joint[np.stack([self.pairs.body, self.pairs.other])]  # (2, C)
         self._body_local = np.array([o.placement.homogeneous for o in bodies])  # (B, 4, 4)
         self._state: TickState | None = None
         self._setup_coherence(bodies)
@@ -174,16 +175,18 @@ class DistanceEngine:
         measured = np.isfinite(d_min)
         distance = np.where(measured, d_min, self.coherence.lower - delta)  # else: a bound
         distance[~self._has_pairs] = self.pairs.reach[~self._has_pairs]
-        is_contact = (values < self.detection_distance) & (values <= d_min[group] + self.seam_band)
-        contacts, contact_distance = active[is_contact], values[is_contact]
+        chosen, rank = kernels.contacts(
+            group, values, d_min, self.detection_distance, self.seam_band
+        )
+        contacts, contact_distance = active[chosen], values[chosen]
         p_body, p_other, normal = self.narrow.witnesses(contacts, contact_distance)
         return DistanceReport(
             names=self.names,
             distance=distance,
             exact=measured,
             contact_pair=contacts,
-            contact_group=group[is_contact],
-            contact_rank=kernels.ranks(group[is_contact], contact_distance),
+            contact_group=group[chosen],
+            contact_rank=rank,
             contact_distance=contact_distance,
             contact_point_body=p_body,
             contact_point_other=p_other,
@@ -251,12 +254,11 @@ class DistanceEngine:
         normal: np.ndarray,
     ) -> np.ndarray:
         """dd/dq (k, n) of the contact collision pairs."""
-        pairs = self.pairs
         return contact_rows(
             state,
-            self._joint[pairs.body[contacts]],
+            self._pair_joints[0, contacts],
             p_body,
-            self._joint[pairs.other[contacts]],
+            self._pair_joints[1, contacts],
             p_other,
             normal,
         )

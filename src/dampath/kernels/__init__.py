@@ -35,11 +35,12 @@ pose_fault = implementation.pose_fault
 settle = implementation.settle
 Records = implementation.Records
 group_minima = implementation.group_minima
-ranks = implementation.ranks
+contacts = implementation.contacts
 
 __all__ = [
     "NATIVE",
     "Records",
+    "contacts",
     "displacement",
     "due",
     "group_minima",
@@ -50,7 +51,6 @@ __all__ = [
     "point_rows",
     "pose_fault",
     "potential",
-    "ranks",
     "reference",
     "settle",
 ]

@@ -151,18 +151,25 @@ def group_minima(const long[::1] group, const double[::1] values, Py_ssize_t gro
     return d_min_out
 
 
-def ranks(const long[::1] group, const double[::1] values):
-    cdef Py_ssize_t k = group.shape[0], i, j
-    out = np.ones(k, dtype=np.int64)
-    cdef long[::1] rank = out
+def contacts(const long[::1] group, const double[::1] values, const double[::1] d_min,
+             double detection, double band):
+    cdef Py_ssize_t count = group.shape[0], k = 0, i, j
+    chosen_out = np.empty(count, dtype=np.int64)
+    cdef long[::1] chosen = chosen_out
+    for i in range(count):
+        if values[i] < detection and values[i] <= d_min[group[i]] + band:
+            chosen[k] = i
+            k += 1
+    rank_out = np.ones(k, dtype=np.int64)
+    cdef long[::1] rank = rank_out
     for i in range(k):  # the entries are few (a tick's contacts)
         for j in range(i):
-            if group[j] == group[i]:
-                if values[j] <= values[i]:
+            if group[chosen[j]] == group[chosen[i]]:
+                if values[chosen[j]] <= values[chosen[i]]:
                     rank[i] += 1
                 else:
                     rank[j] += 1
-    return out
+    return chosen_out[:k], rank_out
 
 
 def look(const double[:, :, :] rotations, const double[:, :] translations,

@@ -98,6 +98,15 @@ def group_minima(group: np.ndarray, values: np.ndarray, groups: int) -> np.ndarr
     return d_min
 
 
+def contacts(
+    group: np.ndarray, values: np.ndarray, d_min: np.ndarray, detection: float, band: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """The entries (indices) closer than ``detection`` and within ``band`` of their group's
+    minimum ``d_min[group]``, and each one's rank among them in its group."""
+    chosen = np.flatnonzero((values < detection) & (values <= d_min[group] + band))
+    return chosen, ranks(group[chosen], values[chosen])
+
+
 def ranks(group: np.ndarray, values: np.ndarray) -> np.ndarray:
     """Each entry's rank in its group, 1 for the smallest (ties: the earlier entry first)."""
     order = np.lexsort((np.arange(values.size), values, group))
