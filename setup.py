@@ -11,6 +11,7 @@ Both are optional: a module that cannot be built is left out, and the package st
 installs.
 """
 
+import importlib.util
 from pathlib import Path
 
 from Cython.Build import cythonize
@@ -18,12 +19,15 @@ from setuptools import Extension, setup
 
 
 def coal_extension() -> Extension | None:
-    """The C++ narrow phase, compiled against the installed coal, or None."""
+    """The C++ narrow phase, compiled against the installed coal, or None. coal is found,
+    not imported (an isolated build may see it without numpy, which it needs to import)."""
     try:
-        import coal
-    except ImportError:
+        spec = importlib.util.find_spec("coal")
+    except (ImportError, ValueError):
         return None
-    prefix = Path(coal.__file__).resolve().parents[4]  # cmeel.prefix/lib/pythonX/site-packages
+    if spec is None or spec.origin is None:
+        return None
+    prefix = Path(spec.origin).resolve().parents[4]  # cmeel.prefix/lib/pythonX/site-packages
     include, library = prefix / "include", prefix / "lib"
     if not (include / "coal" / "distance.h").exists() or not (library / "libcoal.so").exists():
         return None
