@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
+import json
+import os
 import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -184,3 +188,41 @@ def scenario_copy(tmp_path, **changes) -> str:
     path = tmp_path / "scenario.yaml"
     path.write_text(yaml.safe_dump(data))
     return str(path)
+
+
+TICKS = """
+import json, sys, numpy as np
+from dampath.scenario import Scenario, make_solver
+scenario = Scenario.from_yaml(sys.argv[1])
+qp = make_solver(scenario, "qp")
+print(type(qp.engine.narrow).__name__, file=sys.stderr)
+q = np.array(json.loads(sys.argv[2]))
+out = []
+for k in range(int(sys.argv[3])):
+    pose, twist = scenario.path.at(k * scenario.dt)
+    result = qp.step(q, twist, scenario.dt, target=pose)
+    out.append([result.qdot.tolist(), result.active_names])
+    q = q + scenario.dt * result.qdot
+print(json.dumps(out))
+"""
+
+
+def ticks_in_a_process(variable: str, value: str, ticks: int) -> tuple[list, str]:
+    """The demo path's first ``ticks`` QP ticks from START, in a fresh process with the
+    environment ``variable=value``: per tick [qdot, active names]; and the class of the
+    narrow phase it ran."""
+    scenario = dampath.Scenario.from_yaml(CONFIGS / "nozzle_dam.yaml")
+    from dampath.scenario import make_solver, optimal_start
+
+    start = optimal_start(
+        scenario, make_solver(scenario, "qp"), make_solver(scenario, "working-set")
+    )
+    args = [sys.executable, "-c", TICKS, str(CONFIGS / "nozzle_dam.yaml")]
+    done = subprocess.run(
+        [*args, json.dumps(start.q.tolist()), str(ticks)],
+        capture_output=True,
+        text=True,
+        env={**os.environ, variable: value},
+        check=True,
+    )
+    return json.loads(done.stdout), done.stderr.strip().splitlines()[-1]

@@ -4,17 +4,12 @@ the native kernels against the numpy reference along the demo path."""
 
 from __future__ import annotations
 
-import json
-import os
-import subprocess
-import sys
-
 import numpy as np
 import pinocchio as pin
 import pytest
 
 import dampath
-from conftest import CONFIGS
+from conftest import CONFIGS, ticks_in_a_process
 from dampath import TickState
 from dampath.distances.narrow_phase import distance_data
 from dampath.scenario import Scenario, make_solver, optimal_start
@@ -167,40 +162,9 @@ def test_fast_path_equals_the_reference_at_random_states(scene, kaerot, rng):
         same_near_pairs(fast.compute(q), truth.compute(q), fast.detection_distance)
 
 
-SCRIPT = """
-import json, sys, numpy as np
-from dampath.scenario import Scenario, make_solver
-scenario = Scenario.from_yaml(sys.argv[1])
-qp = make_solver(scenario, "qp")
-q = np.array(json.loads(sys.argv[2]))
-out = []
-for k in range(300):
-    pose, twist = scenario.path.at(k * scenario.dt)
-    result = qp.step(q, twist, scenario.dt, target=pose)
-    out.append([result.qdot.tolist(), result.active_names])
-    q = q + scenario.dt * result.qdot
-print(json.dumps(out))
-"""
-
-
 @pytest.mark.skipif(not dampath.kernels.NATIVE, reason="the native kernels are not built")
 def test_native_and_reference_kernels_give_the_same_ticks():
-    scenario = Scenario.from_yaml(CONFIGS / "nozzle_dam.yaml")
-    start = optimal_start(
-        scenario, make_solver(scenario, "qp"), make_solver(scenario, "working-set")
-    )
-    runs = []
-    for kernels in ("native", "reference"):
-        env = {**os.environ, "DAMPATH_KERNELS": kernels}
-        args = [
-            sys.executable,
-            "-c",
-            SCRIPT,
-            str(CONFIGS / "nozzle_dam.yaml"),
-            json.dumps(start.q.tolist()),
-        ]
-        done = subprocess.run(args, capture_output=True, text=True, env=env, check=True)
-        runs.append(json.loads(done.stdout))
+    runs = [ticks_in_a_process("DAMPATH_KERNELS", k, 300)[0] for k in ("native", "reference")]
     for (qdot_a, names_a), (qdot_b, names_b) in zip(*runs, strict=True):
         assert names_a == names_b
         assert np.allclose(qdot_a, qdot_b, atol=1e-9)

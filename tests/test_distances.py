@@ -3,18 +3,13 @@ soundness of the pairs filtered when the engine is built."""
 
 from __future__ import annotations
 
-import json
-import os
-import subprocess
-import sys
-
 import coal
 import numpy as np
 import pinocchio as pin
 import pytest
 
 import dampath
-from conftest import CONFIGS, exact_engine
+from conftest import exact_engine, ticks_in_a_process
 from dampath import TickState
 from dampath.distances import DistanceEngine, convex_shape
 from dampath.distances.narrow_phase import (
@@ -23,7 +18,7 @@ from dampath.distances.narrow_phase import (
     _add_shape,
     cpp_available,
 )
-from dampath.scenario import Scenario, make_solver, optimal_start
+from dampath.scenario import Scenario, make_solver
 from fcl_reference import FclDistances
 
 
@@ -207,7 +202,6 @@ def test_a_scene_out_of_reach_everywhere_has_no_collision_pair_and_works():
     """Every scene pair filtered out (a box 4 m away): the engine still reports, with each
     pair's reach as its lower bound, and a tick solves with no row on the box."""
     from conftest import CONFIGS
-    from dampath.scenario import Scenario, make_solver
 
     scenario = Scenario.from_yaml(CONFIGS / "free_space.yaml")
     solver = make_solver(scenario, "qp")
@@ -265,45 +259,15 @@ def test_pinocchio_is_the_fallback(monkeypatch, scene, kaerot):
         _add_shape(object(), coal.Ellipsoid(0.1, 0.2, 0.3))
 
 
-TICKS = """
-import json, sys, numpy as np
-from dampath.scenario import Scenario, make_solver
-scenario = Scenario.from_yaml(sys.argv[1])
-qp = make_solver(scenario, "qp")
-print(type(qp.engine.narrow).__name__, file=sys.stderr)
-q = np.array(json.loads(sys.argv[2]))
-out = []
-for k in range(400):
-    pose, twist = scenario.path.at(k * scenario.dt)
-    result = qp.step(q, twist, scenario.dt, target=pose)
-    out.append([result.qdot.tolist(), result.active_names])
-    q = q + scenario.dt * result.qdot
-print(json.dumps(out))
-"""
-
-
 @needs_cpp
 def test_both_narrow_phases_give_the_same_ticks():
     """The demo path's first 400 ticks with each narrow phase: the same joint velocities
     (to 1e-12; seen equal to the bit) and the same active rows."""
-    scenario = Scenario.from_yaml(CONFIGS / "nozzle_dam.yaml")
-    start = optimal_start(
-        scenario, make_solver(scenario, "qp"), make_solver(scenario, "working-set")
-    )
     runs = []
-    for narrow in ("cpp", "pinocchio"):
-        env = {**os.environ, "DAMPATH_NARROW": narrow}
-        args = [sys.executable, "-c", TICKS, str(CONFIGS / "nozzle_dam.yaml")]
-        done = subprocess.run(
-            [*args, json.dumps(start.q.tolist())],
-            capture_output=True,
-            text=True,
-            env=env,
-            check=True,
-        )
-        name = {"cpp": "CoalNarrowPhase", "pinocchio": "NarrowPhase"}[narrow]
-        assert done.stderr.strip().endswith(name)
-        runs.append(json.loads(done.stdout))
+    for narrow, name in (("cpp", "CoalNarrowPhase"), ("pinocchio", "NarrowPhase")):
+        ticks, used = ticks_in_a_process("DAMPATH_NARROW", narrow, 400)
+        assert used == name
+        runs.append(ticks)
     for (qdot_a, names_a), (qdot_b, names_b) in zip(*runs, strict=True):
         assert names_a == names_b
         assert np.abs(np.subtract(qdot_a, qdot_b)).max() <= 1e-12
