@@ -220,3 +220,18 @@ def test_pose_fault_as_the_reference(seed, fault):
     expected = {"good": 0, "nan": 1, "inf": 1, "far": 2, "row": 2, "skew": 3, "mirror": 3}
     found = native.pose_fault(pose, 1000.0, 1e-6)
     assert found == reference.pose_fault(pose, 1000.0, 1e-6) == expected[fault]
+
+
+@settings(max_examples=50, deadline=None)
+@given(seeds, st.integers(0, 30))
+def test_pair_distances_as_the_reference(seed, count):
+    """Measured pairs (finite minimum), bounded ones (+inf) and pairs with no collision
+    pair: native and reference give the same distances and the same exact flags."""
+    rng = np.random.default_rng(seed)
+    d_min = np.where(rng.random(count) < 0.5, rng.uniform(-0.01, 0.3, count), np.inf)
+    lower, delta = rng.uniform(0.0, 1.0, count), rng.uniform(0.0, 0.1, count)
+    has, reach = rng.random(count) < 0.8, rng.uniform(0.5, 2.0, count)
+    a = native.pair_distances(d_min, lower, delta, has, reach)
+    b = reference.pair_distances(d_min, lower, delta, has, reach)
+    assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
+    assert np.array_equal(a[1], np.isfinite(d_min) & has)

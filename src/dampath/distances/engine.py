@@ -172,9 +172,9 @@ class DistanceEngine:
             self._settle(due, active, values, group, d_min, placed)
             self._candidate_list = np.flatnonzero(self._candidates)
             delta[due] = 0.0
-        measured = np.isfinite(d_min)
-        distance = np.where(measured, d_min, self.coherence.lower - delta)  # else: a bound
-        distance[~self._has_pairs] = self.pairs.reach[~self._has_pairs]
+        distance, measured = kernels.pair_distances(  # else: a bound
+            d_min, self.coherence.lower, delta, self._has_pairs, self.pairs.reach
+        )
         chosen, rank = kernels.contacts(
             group, values, d_min, self.detection_distance, self.seam_band
         )

@@ -36,6 +36,7 @@ settle = implementation.settle
 Records = implementation.Records
 group_minima = implementation.group_minima
 contacts = implementation.contacts
+pair_distances = implementation.pair_distances
 
 __all__ = [
     "NATIVE",
@@ -47,6 +48,7 @@ __all__ = [
     "look",
     "manipulability",
     "misses",
+    "pair_distances",
     "pair_rows",
     "point_rows",
     "pose_fault",

@@ -151,6 +151,23 @@ def group_minima(const long[::1] group, const double[::1] values, Py_ssize_t gro
     return d_min_out
 
 
+def pair_distances(const double[::1] d_min, const double[::1] lower, const double[::1] delta,
+                   has_pairs, const double[::1] reach):
+    cdef const unsigned char[::1] has = has_pairs.view(np.uint8)
+    cdef Py_ssize_t count = d_min.shape[0], g
+    distance_out, exact_out = np.empty(count), np.zeros(count, dtype=bool)
+    cdef double[::1] distance = distance_out
+    cdef unsigned char[::1] exact = exact_out.view(np.uint8)
+    for g in range(count):
+        if not has[g]:
+            distance[g] = reach[g]
+        elif d_min[g] - d_min[g] == 0.0:  # finite: measured now
+            distance[g], exact[g] = d_min[g], 1
+        else:
+            distance[g] = lower[g] - delta[g]
+    return distance_out, exact_out
+
+
 def contacts(const long[::1] group, const double[::1] values, const double[::1] d_min,
              double detection, double band):
     cdef Py_ssize_t count = group.shape[0], k = 0, i, j

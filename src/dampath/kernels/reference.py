@@ -98,6 +98,22 @@ def group_minima(group: np.ndarray, values: np.ndarray, groups: int) -> np.ndarr
     return d_min
 
 
+def pair_distances(
+    d_min: np.ndarray,
+    lower: np.ndarray,
+    delta: np.ndarray,
+    has_pairs: np.ndarray,
+    reach: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Each monitored pair's distance and whether it is exact: its minimum ``d_min`` where
+    measured (finite), else its bound ``lower - delta``; ``reach`` for a pair with no
+    collision pair at all (never exact)."""
+    exact = np.isfinite(d_min) & has_pairs
+    distance = np.where(exact, d_min, lower - delta)
+    distance[~has_pairs] = reach[~has_pairs]
+    return distance, exact
+
+
 def contacts(
     group: np.ndarray, values: np.ndarray, d_min: np.ndarray, detection: float, band: float
 ) -> tuple[np.ndarray, np.ndarray]:
