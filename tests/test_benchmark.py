@@ -13,7 +13,7 @@ import pytest
 from conftest import CONFIGS
 from dampath import benchmark
 from dampath.cli import main
-from dampath.distances.narrow_phase import cpp_available
+from dampath.distances.narrow_phase import cpp_chosen
 from dampath.scenario import Scenario
 
 
@@ -70,7 +70,7 @@ def test_bench_command_writes_its_files(tmp_path, capsys):
     assert main(["bench", "--ticks", "3", "--out", str(out), "--no-scaling"]) == 2
 
 
-@pytest.mark.skipif(not cpp_available(), reason="the breakdown times the C++ narrow phase")
+@pytest.mark.skipif(not cpp_chosen(), reason="the breakdown times the C++ narrow phase")
 def test_breakdown_parts_and_the_rest_make_the_tick():
     """benchmarks/bench_breakdown.py on a few ticks: every part timed, the rest the tick
     minus the parts, the table holding every row."""

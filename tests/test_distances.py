@@ -17,6 +17,7 @@ from dampath.distances.narrow_phase import (
     NarrowPhase,
     _add_shape,
     cpp_available,
+    cpp_chosen,
 )
 from dampath.scenario import Scenario, make_solver
 from fcl_reference import FclDistances
@@ -225,7 +226,7 @@ needs_cpp = pytest.mark.skipif(
 )
 
 
-@needs_cpp
+@pytest.mark.skipif(not cpp_chosen(), reason="the engines do not take the C++ narrow phase")
 def test_the_cpp_narrow_phase_equals_pinocchios_on_every_pair(engine):
     """Every collision pair of the channel head (scene pairs and the payload's and links'
     self pairs) at random configurations: coal from C++ gives Pinocchio's distances,

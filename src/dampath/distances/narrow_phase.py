@@ -163,6 +163,12 @@ def cpp_available() -> bool:
     return coal.__version__ == _coal.BUILT_WITH
 
 
+def cpp_chosen() -> bool:
+    """Whether engines take the C++ narrow phase: available, and not refused by
+    ``DAMPATH_NARROW=pinocchio``."""
+    return os.environ.get("DAMPATH_NARROW") != "pinocchio" and cpp_available()
+
+
 def narrow_phase(
     geometry: pin.GeometryModel, n_bodies: int, pairs: PairTable
 ) -> NarrowPhase | CoalNarrowPhase:
@@ -171,7 +177,7 @@ def narrow_phase(
     their order (the model then holds what either one measures)."""
     for body, other in zip(pairs.body.tolist(), pairs.other.tolist(), strict=True):
         geometry.addCollisionPair(pin.CollisionPair(body, other))
-    if os.environ.get("DAMPATH_NARROW") != "pinocchio" and cpp_available():
+    if cpp_chosen():
         try:
             return CoalNarrowPhase(geometry, n_bodies, pairs)
         except NotImplementedError:  # a shape with no C++ twin
