@@ -235,3 +235,21 @@ def test_pair_distances_as_the_reference(seed, count):
     b = reference.pair_distances(d_min, lower, delta, has, reach)
     assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
     assert np.array_equal(a[1], np.isfinite(d_min) & has)
+
+
+@settings(max_examples=50, deadline=None)
+@given(
+    seeds,
+    st.integers(0, 6),
+    st.sampled_from([None, "c", "G", "h"]),
+    st.sampled_from([np.nan, np.inf]),
+)
+def test_finite_as_the_reference(seed, k, where, bad):
+    """A problem's c, G and h, one entry spoilt (or none): native and reference agree."""
+    rng = np.random.default_rng(seed)
+    c, G, h = rng.normal(size=8), rng.normal(size=(k, 8)), rng.normal(size=k)
+    spoilt = {"c": c, "G": G, "h": h}.get(where)
+    if spoilt is not None and spoilt.size:
+        spoilt.flat[rng.integers(spoilt.size)] = bad
+    expected = not (spoilt is not None and spoilt.size)
+    assert native.finite(c, G, h) == reference.finite(c, G, h) == expected

@@ -22,6 +22,7 @@ from collections.abc import Iterable, Sequence
 
 import numpy as np
 
+from dampath import kernels
 from dampath.config import IKConfig
 from dampath.distances import DistanceEngine, DistanceReport
 from dampath.errors import ConfigError, InputError, NumericalError, as_positive, as_vector, short
@@ -165,8 +166,7 @@ class IKSolver(abc.ABC):
                 "assembly": time.perf_counter() - middle,
             },
         )
-        finite = np.isfinite
-        if not (finite(problem.c).all() and finite(rows.G).all() and finite(rows.h).all()):
+        if not kernels.finite(problem.c, rows.G, rows.h):
             raise NumericalError(
                 f"the tick at q = {state.q.tolist()} has a non-finite gradient or row"
             )

@@ -37,6 +37,7 @@ Records = implementation.Records
 group_minima = implementation.group_minima
 contacts = implementation.contacts
 pair_distances = implementation.pair_distances
+finite = implementation.finite
 
 __all__ = [
     "NATIVE",
@@ -44,6 +45,7 @@ __all__ = [
     "contacts",
     "displacement",
     "due",
+    "finite",
     "group_minima",
     "look",
     "manipulability",

@@ -151,6 +151,20 @@ def group_minima(const long[::1] group, const double[::1] values, Py_ssize_t gro
     return d_min_out
 
 
+def finite(const double[:] c, const double[:, :] G, const double[:] h):
+    cdef Py_ssize_t i, j
+    for i in range(c.shape[0]):
+        if not (c[i] - c[i] == 0.0):
+            return False
+    for i in range(G.shape[0]):
+        if not (h[i] - h[i] == 0.0):
+            return False
+        for j in range(G.shape[1]):
+            if not (G[i, j] - G[i, j] == 0.0):
+                return False
+    return True
+
+
 def pair_distances(const double[::1] d_min, const double[::1] lower, const double[::1] delta,
                    has_pairs, const double[::1] reach):
     cdef const unsigned char[::1] has = has_pairs.view(np.uint8)

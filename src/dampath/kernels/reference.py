@@ -98,6 +98,12 @@ def group_minima(group: np.ndarray, values: np.ndarray, groups: int) -> np.ndarr
     return d_min
 
 
+def finite(c: np.ndarray, G: np.ndarray, h: np.ndarray) -> bool:
+    """Whether a problem's gradient ``c`` (n,), rows ``G`` (k, n) and ``h`` (k,) are all
+    finite."""
+    return bool(np.isfinite(c).all() and np.isfinite(G).all() and np.isfinite(h).all())
+
+
 def pair_distances(
     d_min: np.ndarray,
     lower: np.ndarray,
