@@ -272,3 +272,25 @@ def test_both_narrow_phases_give_the_same_ticks():
     for (qdot_a, names_a), (qdot_b, names_b) in zip(*runs, strict=True):
         assert names_a == names_b
         assert np.abs(np.subtract(qdot_a, qdot_b)).max() <= 1e-12
+
+
+@needs_cpp
+def test_the_cpp_shapes_refuse_what_coal_could_not_hold():
+    """A polyhedron with too few points or faces, or a face naming a vertex it has not,
+    and a pair of shapes that do not exist: a Python error, never a crash."""
+    from dampath.distances import _coal
+
+    pairs = _coal.Pairs()
+    tetra = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], dtype=float)
+    faces = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]], dtype=np.int64)
+    assert pairs.convex(tetra, faces) == 0
+    with pytest.raises(ValueError, match="at least 4 points"):
+        pairs.convex(tetra[:3], faces)
+    with pytest.raises(IndexError, match="vertex index"):
+        pairs.convex(tetra, faces + 1)
+    with pytest.raises(IndexError, match="out of range"):
+        pairs.pair(0, 5, 1e-9)
+    pairs.sphere(0.1)
+    pairs.pair(0, 1, 1e-9)
+    with pytest.raises(IndexError, match="out of range"):
+        pairs.measure(np.tile(np.eye(4), (2, 1, 1)), np.array([3], dtype=np.int64))

@@ -45,6 +45,10 @@ cdef class Pairs:
         return self.core.add_cylinder(radius, length)
 
     def convex(self, const double[:, ::1] points, const long[:, ::1] triangles) -> int:
+        if points.shape[0] < 4 or triangles.shape[0] < 4 or points.shape[1] != 3 \
+                or triangles.shape[1] != 3:
+            raise ValueError("a convex polyhedron needs at least 4 points (k, 3) and 4 "
+                             f"triangles (t, 3), got {points.shape[0]} and {triangles.shape[0]}")
         return self.core.add_convex(&points[0, 0], points.shape[0], &triangles[0, 0],
                                     triangles.shape[0])
 

@@ -26,6 +26,8 @@ class CoalPairs {
   }
   // points (n, 3) and triangles (m, 3), row-major
   int add_convex(const double* points, int n, const long* triangles, int m) {
+    for (int i = 0; i < 3 * m; ++i)
+      if (triangles[i] < 0 || triangles[i] >= n) throw std::out_of_range("vertex index out of range");
     auto vertices = std::make_shared<std::vector<coal::Vec3s>>();
     for (int i = 0; i < n; ++i)
       vertices->emplace_back(points[3 * i], points[3 * i + 1], points[3 * i + 2]);
