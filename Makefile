@@ -47,6 +47,7 @@ format: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python -m pip install --quiet -e '.[$(EXTRAS),bench]'
+	$(BIN)/python -m pip install --quiet --no-build-isolation --no-deps -e .
 	$(BIN)/dampath bench configs/nozzle_dam.yaml --out benchmarks/results --readme benchmarks/README.md
 	$(BIN)/python benchmarks/bench_methods.py
 	$(BIN)/python benchmarks/bench_breakdown.py
