@@ -24,7 +24,7 @@ import pinocchio as pin
 
 from dampath import benchmark
 from dampath.distances.narrow_phase import CoalNarrowPhase
-from dampath.qp import NO_LOWER_BOUND, SOLVER_SETTINGS, VelocityIK
+from dampath.qp import SOLVER_SETTINGS, VelocityIK, daqp_arrays, tick_qp
 from dampath.result import StepResult
 from dampath.scenario import Scenario, make_solver
 
@@ -66,11 +66,7 @@ class Parts:
         pairs ``measured``), as calls, by name."""
         model, data, core = self.model, self.data, self.coal
         contacts = result.problem.distances.contact_pair
-        p, k = result.problem, len(result.problem.rows)
-        sense = np.zeros(k + p.b.size, dtype=np.intc)
-        sense[k:] = 5
-        qp = (p.M, p.c, np.vstack([p.rows.G, p.J]), np.concatenate([p.rows.h, p.b]))
-        qp += (np.concatenate([NO_LOWER_BOUND[:k], p.b]), sense)
+        qp = daqp_arrays(tick_qp(result.problem))
         return {
             NATIVE[0]: lambda: (
                 pin.computeJointJacobians(model, data, q),

@@ -39,7 +39,7 @@ import yaml
 
 from dampath import kernels
 from dampath.distances.narrow_phase import CoalNarrowPhase, distance_data
-from dampath.qp import NO_LOWER_BOUND, SOLVER_SETTINGS, VelocityIK
+from dampath.qp import SOLVER_SETTINGS, VelocityIK, daqp_arrays, tick_qp
 from dampath.result import StepResult
 from dampath.robots.robot import Robot
 from dampath.scenario import Scenario, make_solver, optimal_start
@@ -102,13 +102,7 @@ class NativeFloor:
             pin.forwardKinematics(self.model, self.data, state[0])
             joints = np.array([m.homogeneous for m in self.data.oMi])
             poses = np.ascontiguousarray(joints[engine._body_joint] @ engine._body_local)
-        problem = result.problem
-        k = len(problem.rows)
-        A = np.vstack([problem.rows.G, problem.J])
-        upper = np.concatenate([problem.rows.h, problem.b])
-        lower = np.concatenate([NO_LOWER_BOUND[:k], problem.b])
-        sense = np.zeros(k + problem.b.size, dtype=np.intc)
-        sense[k:] = 5
+        arrays = daqp_arrays(tick_qp(result.problem))
         start = time.perf_counter()
         pin.computeJointJacobians(self.model, self.data, state[0])
         pin.computeJointKinematicHessians(self.model, self.data, state[0])
@@ -117,7 +111,7 @@ class NativeFloor:
         elif self.gdata is not None:
             pin.updateGeometryPlacements(self.model, self.data, engine.geometry, self.gdata)
             pin.computeDistances(engine.geometry, self.gdata)
-        daqp.solve(problem.M, problem.c, A, upper, lower, sense, **SOLVER_SETTINGS["daqp"])
+        daqp.solve(*arrays, **SOLVER_SETTINGS["daqp"])
         return time.perf_counter() - start
 
 

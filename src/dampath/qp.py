@@ -74,6 +74,28 @@ class QP(NamedTuple):
     ids: np.ndarray
 
 
+def daqp_arrays(qp: QP, previous: frozenset[int] = frozenset()) -> tuple[np.ndarray, ...]:
+    """DAQP's ``H, f, A, upper, lower, sense`` for ``qp``: rows ``[G; A]``, G's with no lower
+    bound, the task's as equalities (sense 5), the rows whose ids are in ``previous`` in the
+    initial working set (sense 1)."""
+    P, c, G, h, A, b, ids = qp
+    k = h.size
+    sense = np.zeros(k + b.size, dtype=np.intc)
+    sense[k:] = 5  # equalities
+    if previous and k:
+        sense[:k] = [i in previous for i in ids.tolist()]  # 1: in the initial working set
+    lower = np.concatenate(
+        [NO_LOWER_BOUND[:k] if k <= NO_LOWER_BOUND.size else np.full(k, -1e30), b]
+    )
+    return P, c, np.vstack([G, A]), np.concatenate([h, b]), lower, sense
+
+
+def tick_qp(problem: TickProblem) -> QP:
+    """The hard QP of a tick's problem."""
+    rows = problem.rows
+    return QP(problem.M, problem.c, rows.G, rows.h, problem.J, problem.b, rows.ids)
+
+
 #: A solve's answer: x, the duals z of G and y of A, the indices of G's active rows.
 Found = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
 
@@ -99,9 +121,7 @@ class VelocityIK(IKSolver):
     def _solve(self, problem: TickProblem) -> StepResult:
         """Hard, else with the task relaxed, else stop."""
         rows, n, m = problem.rows, problem.n, problem.J.shape[0]
-        found = self._attempt(
-            QP(problem.M, problem.c, rows.G, rows.h, problem.J, problem.b, rows.ids)
-        )
+        found = self._attempt(tick_qp(problem))
         status = StepStatus.SOLVED
         if found is None:
             found, status = (
@@ -135,21 +155,10 @@ class VelocityIK(IKSolver):
 
     def _daqp(self, qp: QP) -> Found | None:
         """DAQP on ``[G; A]``, warm-started from the rows active at the previous tick."""
-        P, c, G, h, A, b, ids = qp
-        k = h.size
-        sense = np.zeros(k + b.size, dtype=np.intc)
-        sense[k:] = 5  # equalities
-        if self._previous and k:
-            previous = self._previous
-            sense[:k] = [i in previous for i in ids.tolist()]  # 1: in the initial working set
-        lower = np.concatenate(
-            [NO_LOWER_BOUND[:k] if k <= NO_LOWER_BOUND.size else np.full(k, -1e30), b]
-        )
-        x, _, exitflag, info = daqp.solve(
-            P, c, np.vstack([G, A]), np.concatenate([h, b]), lower, sense, **self.settings
-        )
+        x, _, exitflag, info = daqp.solve(*daqp_arrays(qp, self._previous), **self.settings)
         if exitflag < 1 or not np.isfinite(x).all():
             return None
+        k = qp.h.size
         lam = info["lam"]
         z = lam[:k]
         return x, z, lam[k:], np.flatnonzero(z > self.config.solver.active_tolerance)

@@ -58,29 +58,25 @@ class NarrowPhase:
         self.active = np.zeros(len(pairs.group), dtype=bool)
         for k in range(len(pairs.group)):
             self.data.deactivateCollisionPair(k)
-        self._indices = np.zeros(0, dtype=np.int64)
-        self._listed: list[int] = []
 
     def place(self, model: pin.Model, data: pin.Data, poses: np.ndarray) -> None:
         """Update the shapes' placements from the kinematics in ``data`` (``poses``, the
         bodies' world poses (B, 4, 4), are the same placements; unused here)."""
         pin.updateGeometryPlacements(model, data, self.geometry, self.data)
 
-    def measure(self, wanted: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
-        """Distances (m) of the collision pairs ``wanted`` (mask (C,); None: the same pairs
-        as the last call): their indices, in index order, and their signed distances."""
-        if wanted is not None:
-            for k in np.flatnonzero(wanted != self.active).tolist():  # only those that change
-                if wanted[k]:
-                    self.data.activateCollisionPair(k)
-                else:
-                    self.data.deactivateCollisionPair(k)
-            self.active = wanted
-            self._indices = np.flatnonzero(wanted)
-            self._listed = self._indices.tolist()
+    def measure(self, wanted: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Distances (m) of the collision pairs ``wanted`` (mask (C,)): their indices, in
+        index order, and their signed distances."""
+        for k in np.flatnonzero(wanted != self.active).tolist():  # only those that change
+            if wanted[k]:
+                self.data.activateCollisionPair(k)
+            else:
+                self.data.deactivateCollisionPair(k)
+        self.active = wanted
+        indices = np.flatnonzero(wanted)
         pin.computeDistances(self.geometry, self.data)
         results = self._results
-        return self._indices, np.array([results[k].min_distance for k in self._listed])
+        return indices, np.array([results[k].min_distance for k in indices.tolist()])
 
     def witnesses(
         self, pairs: np.ndarray, distances: np.ndarray
@@ -113,19 +109,17 @@ class CoalNarrowPhase:
         for body, other in zip(pairs.body.tolist(), pairs.other.tolist(), strict=True):
             self.core.pair(body, other, GJK_TOLERANCE)
         self.active = np.zeros(len(pairs.group), dtype=bool)
-        self._indices = np.zeros(0, dtype=np.int64)
         self._poses = np.tile(np.eye(4), (n_bodies, 1, 1))
 
     def place(self, model: pin.Model, data: pin.Data, poses: np.ndarray) -> None:
         """The bodies' world poses ``poses`` (B, 4, 4) for the next measure."""
         self._poses = np.ascontiguousarray(poses, dtype=float)
 
-    def measure(self, wanted: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+    def measure(self, wanted: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """As :meth:`NarrowPhase.measure`."""
-        if wanted is not None:
-            self.active = wanted
-            self._indices = np.flatnonzero(wanted)
-        return self._indices, self.core.measure(self._poses, self._indices)
+        self.active = wanted
+        indices = np.flatnonzero(wanted)
+        return indices, self.core.measure(self._poses, indices)
 
     def witnesses(
         self, pairs: np.ndarray, distances: np.ndarray

@@ -118,26 +118,31 @@ def potential(const double[:, :, ::1] poses, const long[::1] joints, const doubl
     return value, grad
 
 
+cdef inline double _moved(const double[:, :, :] R, const double[:, :] T, Py_ssize_t b,
+                          const double[:, :, ::1] R_ref, const double[:, ::1] T_ref,
+                          Py_ssize_t s, double extent) noexcept nogil:
+    """|t - t_ref| + extent |R - R_ref|_F / sqrt 2: body b now against reference s."""
+    cdef Py_ssize_t i, j
+    cdef double d, dt = 0.0, dr = 0.0
+    for i in range(3):
+        d = T[b, i] - T_ref[s, i]
+        dt += d * d
+        for j in range(3):
+            d = R[b, i, j] - R_ref[s, i, j]
+            dr += d * d
+    return sqrt(dt) + extent * sqrt(dr) / 1.4142135623730951
+
+
 def displacement(const double[:, :, :] rotations, const double[:, :] translations,
                  const long[::1] body, const long[::1] group, const double[:, :, ::1] rotation_ref,
                  const double[:, ::1] translation_ref, const double[::1] extent,
                  Py_ssize_t groups):
-    cdef Py_ssize_t sides = body.shape[0], s, i, j, b
-    cdef double dt, dr, d
+    cdef Py_ssize_t sides = body.shape[0], s
     out = np.zeros(groups)
     cdef double[::1] delta = out
     for s in range(sides):
-        b = body[s]
-        dt = 0.0
-        for i in range(3):
-            d = translations[b, i] - translation_ref[s, i]
-            dt += d * d
-        dr = 0.0
-        for i in range(3):
-            for j in range(3):
-                d = rotations[b, i, j] - rotation_ref[s, i, j]
-                dr += d * d
-        delta[group[s]] += sqrt(dt) + extent[s] * sqrt(dr) / 1.4142135623730951
+        delta[group[s]] += _moved(rotations, translations, body[s], rotation_ref,
+                                  translation_ref, s, extent[s])
     return out
 
 
@@ -365,24 +370,14 @@ cdef class Records:
         cdef double[::1] last = self.last, delta = self.delta, upper = self.upper
         cdef double[:, :, ::1] R = self.rotation_ref
         cdef double[:, ::1] T = self.translation_ref
-        cdef Py_ssize_t count = candidates.shape[0], k, c, b, i, j
-        cdef double d, dt, dr
+        cdef Py_ssize_t count = candidates.shape[0], k, c, i
         for i in range(upper.shape[0]):
             upper[i] = INFINITY
         for k in range(count):  # the marked pairs with a record: displacement, upper bounds
             c = candidates[k]
             if not mark[c] or is_self[c] or last[c] != last[c]:
                 continue
-            b = body[c]
-            dt = 0.0
-            dr = 0.0
-            for i in range(3):
-                d = translations[b, i] - T[c, i]
-                dt += d * d
-                for j in range(3):
-                    d = rotations[b, i, j] - R[c, i, j]
-                    dr += d * d
-            delta[c] = sqrt(dt) + self.extent[b] * sqrt(dr) / 1.4142135623730951
+            delta[c] = _moved(rotations, translations, body[c], R, T, c, self.extent[body[c]])
             if last[c] + delta[c] < upper[group[c]]:
                 upper[group[c]] = last[c] + delta[c]
         for k in range(count):

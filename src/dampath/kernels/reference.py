@@ -83,11 +83,22 @@ def displacement(
 ) -> np.ndarray:
     """Per group, the sum over its sides s of ``|t - t_ref| + extent |R - R_ref|_F / sqrt 2``
     (body ``body[s]`` now against its pose at the group's last look)."""
-    dt = translations[body] - translation_ref
-    dr = rotations[body] - rotation_ref
-    gap = np.sqrt(np.einsum("si,si->s", dt, dt))
-    gap += extent * np.sqrt(np.einsum("sij,sij->s", dr, dr)) / SQRT2
+    gap = _moved(rotations[body], translations[body], rotation_ref, translation_ref, extent)
     return np.bincount(group, weights=gap, minlength=groups)
+
+
+def _moved(
+    rotations: np.ndarray,
+    translations: np.ndarray,
+    rotation_ref: np.ndarray,
+    translation_ref: np.ndarray,
+    extent: np.ndarray,
+) -> np.ndarray:
+    """``|t - t_ref| + extent |R - R_ref|_F / sqrt 2`` row by row (k,): how far any point
+    within ``extent`` of a body's origin has moved between two poses (k, 3, 3) and (k, 3)."""
+    dt, dr = translations - translation_ref, rotations - rotation_ref
+    gap = np.sqrt(np.einsum("si,si->s", dt, dt))
+    return gap + extent * np.sqrt(np.einsum("sij,sij->s", dr, dr)) / SQRT2
 
 
 def group_minima(group: np.ndarray, values: np.ndarray, groups: int) -> np.ndarray:
@@ -225,10 +236,13 @@ class Records:
         c = candidates[wanted[candidates] & ~self.is_self[candidates]]
         c = c[np.isfinite(self.last[c])]
         b, last = self.body[c], self.last[c]
-        dt = translations[b] - self.translation_ref[c]
-        dr = rotations[b] - self.rotation_ref[c]
-        delta = np.sqrt(np.einsum("ci,ci->c", dt, dt))
-        delta += self.extent[b] * np.sqrt(np.einsum("cij,cij->c", dr, dr)) / SQRT2
+        delta = _moved(
+            rotations[b],
+            translations[b],
+            self.rotation_ref[c],
+            self.translation_ref[c],
+            self.extent[b],
+        )
         upper = np.full(self.groups, np.inf)
         np.minimum.at(upper, self.group[c], last + delta)
         wanted[c[last - delta > upper[self.group[c]] + band]] = False
