@@ -253,3 +253,38 @@ def test_finite_as_the_reference(seed, k, where, bad):
         spoilt.flat[rng.integers(spoilt.size)] = bad
     expected = not (spoilt is not None and spoilt.size)
     assert native.finite(c, G, h) == reference.finite(c, G, h) == expected
+
+
+@settings(max_examples=100, deadline=None)
+@given(seeds, st.integers(0, 8), st.sampled_from([None, np.nan, np.inf, -np.inf, 2.0, -2.0]))
+def test_bounded_as_the_reference(seed, k, bad):
+    """A vector within +-1, one entry spoilt (or none): native and reference agree, for a
+    finite bound and for none (inf is refused even then)."""
+    x = np.random.default_rng(seed).uniform(-1.0, 1.0, size=k)
+    if bad is not None and k:
+        x[k // 2] = bad
+    spoilt = bad is not None and k > 0
+    for bound in (1.5, np.inf):
+        expected = not spoilt or (bound == np.inf and np.isfinite(bad))
+        assert native.bounded(x, bound) == reference.bounded(x, bound) == expected
+
+
+@settings(max_examples=100, deadline=None)
+@given(seeds, st.integers(0, 12), st.integers(0, 6))
+def test_daqp_rows_as_the_reference(seed, k, m):
+    """Random rows, equalities and a sorted set of previously active ids: native and
+    reference give DAQP the same rows, bounds and senses; the senses mark exactly the
+    previous ids."""
+    rng = np.random.default_rng(seed)
+    G, A = rng.normal(size=(k, 8)), np.asfortranarray(rng.normal(size=(m, 8)))
+    h, b = rng.normal(size=k), rng.normal(size=m)
+    ids = np.sort(rng.choice(100, size=k, replace=False)).astype(np.int64)
+    previous = np.sort(rng.choice(100, size=rng.integers(0, 20), replace=False)).astype(np.int64)
+    got, want = (
+        native.daqp_rows(G, h, A, b, ids, previous),
+        reference.daqp_rows(G, h, A, b, ids, previous),
+    )
+    for a, w in zip(got, want, strict=True):
+        assert a.dtype == w.dtype and np.array_equal(a, w)
+    assert set(ids[got[3][:k] == 1].tolist()) == set(ids.tolist()) & set(previous.tolist())
+    assert np.array_equal(got[3][k:], np.full(m, 5)) and np.array_equal(got[2][k:], b)

@@ -96,8 +96,11 @@ def test_stacking_rows_keeps_every_row_in_order(data):
         )
         assert np.allclose(part.h, -0.5 * part.value / 1e-3)
         offset += len(part)
-    shifted = stacked.shifted(17)
-    assert np.array_equal(shifted.ids, stacked.ids + 17) and shifted.names == stacked.names
+    firsts = [17 * (k + 1) for k in range(len(parts))]
+    shifted = Rows.stack(parts, n, firsts)
+    assert shifted.names == stacked.names and np.array_equal(shifted.G, stacked.G)
+    want = [part.ids + first for part, first in zip(parts, firsts, strict=True) if len(part)]
+    assert np.array_equal(shifted.ids, np.concatenate(want) if want else np.zeros(0))
 
 
 def test_velocity_limits_follow_the_joint_limits(kaerot):

@@ -10,6 +10,8 @@ import math
 
 import numpy as np
 
+from dampath import kernels
+
 #: An error message is one line of at most this many characters.
 MESSAGE_LIMIT = 240
 
@@ -64,6 +66,9 @@ class NumericalError(DampathError):
 def as_vector(name: str, value: object, size: int, bound: float = math.inf) -> np.ndarray:
     """Return ``value`` as a finite float vector of shape ``(size,)``, each entry at most
     ``bound`` in magnitude, or raise InputError."""
+    fast = type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (size,)
+    if fast and kernels.bounded(value, bound):  # the tick's common case: one native call
+        return value
     try:
         array = np.asarray(value, dtype=float)
     except (TypeError, ValueError) as exc:

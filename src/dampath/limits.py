@@ -84,27 +84,24 @@ class Rows:
         )
 
     @staticmethod
-    def stack(parts: Sequence[Rows], n: int) -> Rows:
-        """All rows of ``parts``, in order."""
-        parts = [p for p in parts if len(p)]
-        if not parts:
+    def stack(parts: Sequence[Rows], n: int, first_ids: Sequence[int] | None = None) -> Rows:
+        """All rows of ``parts``, in order, part k's ids shifted by ``first_ids[k]`` (none
+        by default)."""
+        shifts = [0] * len(parts) if first_ids is None else first_ids
+        kept = [(p, f) for p, f in zip(parts, shifts, strict=True) if len(p)]
+        if not kept:
             return Rows.empty(n)
-        if len(parts) == 1:
-            return parts[0]
+        if len(kept) == 1:
+            p, first = kept[0]
+            return Rows(p.ids + first, p.names, p.G, p.h, p.value, p.gain, p.family)
         return Rows(
-            np.concatenate([p.ids for p in parts]),
-            sum((p.names for p in parts), ()),
-            np.vstack([p.G for p in parts]),
-            np.concatenate([p.h for p in parts]),
-            np.concatenate([p.value for p in parts]),
-            np.concatenate([p.gain for p in parts]),
-            sum((p.family for p in parts), ()),
-        )
-
-    def shifted(self, first_id: int) -> Rows:
-        """The same rows with ``first_id`` added to their ids."""
-        return Rows(
-            self.ids + first_id, self.names, self.G, self.h, self.value, self.gain, self.family
+            np.concatenate([p.ids + first for p, first in kept]),
+            sum((p.names for p, _ in kept), ()),
+            np.vstack([p.G for p, _ in kept]),
+            np.concatenate([p.h for p, _ in kept]),
+            np.concatenate([p.value for p, _ in kept]),
+            np.concatenate([p.gain for p, _ in kept]),
+            sum((p.family for p, _ in kept), ()),
         )
 
     def index(self, name: str) -> int:
@@ -195,6 +192,7 @@ class DistanceLimits:
         self.safety = safety
         self.gain = gain
         self._row_names = list(pair_names)  # by local id; grown a rank at a time
+        self._last: tuple[bytes, tuple[str, ...], tuple[str, ...]] = (b"", (), ())
 
     def row_name(self, local: int) -> str:
         """The name of local id ``local``: ``link3/bowl``, ``link3/bowl~2``..."""
@@ -212,11 +210,20 @@ class DistanceLimits:
         local = report.contact_group + len(self.names) * (report.contact_rank - 1)
         order = np.argsort(local, kind="stable")
         local = local[order]
-        self.row_name(int(local[-1]))  # the names up to the largest id
-        table, pair_names = self._row_names, self.names
-        family = tuple([pair_names[g] for g in report.contact_group[order].tolist()])
-        names = tuple([table[k] for k in local.tolist()])
+        names, family = self._labels(local)
         value = self.safety - report.contact_distance[order]
         gains = np.full(value.size, self.gain)
         h = (-self.gain / dt) * value
         return Rows(local, names, -report.rows[order], h, value, gains, family)
+
+    def _labels(self, local: np.ndarray) -> tuple[tuple[str, ...], tuple[str, ...]]:
+        """The names and families of the rows of local ids ``local`` (sorted); those of the
+        last call again when the ids are the same (the contacts change seldom)."""
+        key = local.tobytes()
+        if key != self._last[0]:
+            self.row_name(int(local[-1]))  # the names up to the largest id
+            table, pair_names = self._row_names, self.names
+            names = tuple([table[k] for k in local.tolist()])
+            groups = (local % len(pair_names)).tolist()
+            self._last = (key, names, tuple([pair_names[g] for g in groups]))
+        return self._last[1], self._last[2]

@@ -55,8 +55,8 @@ ROW_TOLERANCE = {"daqp": 1e-9, "quadprog": 1e-9, "proxqp": 1e-7, "osqp": 1e-5}
 DEFAULT_ROW_TOLERANCE = 1e-5
 #: The largest joint speed (rad/s, m/s) an answer may hold.
 MAX_SPEED = 1e4
-#: DAQP's "no lower bound" for inequality rows, sliced to their number.
-NO_LOWER_BOUND = np.full(4096, -1e30)
+#: No row ids: an empty initial working set.
+NONE_ACTIVE = np.zeros(0, dtype=np.int64)
 #: Backends that take sparse matrices only.
 SPARSE = {"osqp", "scs", "clarabel", "piqp", "qpalm"}
 
@@ -74,20 +74,11 @@ class QP(NamedTuple):
     ids: np.ndarray
 
 
-def daqp_arrays(qp: QP, previous: frozenset[int] = frozenset()) -> tuple[np.ndarray, ...]:
+def daqp_arrays(qp: QP, previous: np.ndarray = NONE_ACTIVE) -> tuple[np.ndarray, ...]:
     """DAQP's ``H, f, A, upper, lower, sense`` for ``qp``: rows ``[G; A]``, G's with no lower
-    bound, the task's as equalities (sense 5), the rows whose ids are in ``previous`` in the
-    initial working set (sense 1)."""
-    P, c, G, h, A, b, ids = qp
-    k = h.size
-    sense = np.zeros(k + b.size, dtype=np.intc)
-    sense[k:] = 5  # equalities
-    if previous and k:
-        sense[:k] = [i in previous for i in ids.tolist()]  # 1: in the initial working set
-    lower = np.concatenate(
-        [NO_LOWER_BOUND[:k] if k <= NO_LOWER_BOUND.size else np.full(k, -1e30), b]
-    )
-    return P, c, np.vstack([G, A]), np.concatenate([h, b]), lower, sense
+    bound, the task's as equalities (sense 5), the rows whose ids are in ``previous``
+    (sorted) in the initial working set (sense 1)."""
+    return qp.P, qp.c, *kernels.daqp_rows(qp.G, qp.h, qp.A, qp.b, qp.ids, previous)
 
 
 def tick_qp(problem: TickProblem) -> QP:
@@ -113,10 +104,10 @@ class VelocityIK(IKSolver):
                 f"(available: {', '.join(qpsolvers.available_solvers)})"
             )
         self.settings = SOLVER_SETTINGS.get(self.solver, {})
-        self._previous: frozenset[int] = frozenset()  # ids active at the last solved tick
+        self._previous = NONE_ACTIVE  # ids active at the last solved tick, sorted
 
     def _reset(self, working_set: frozenset[int]) -> None:
-        self._previous = working_set
+        self._previous = np.array(sorted(working_set), dtype=np.int64)
 
     def _solve(self, problem: TickProblem) -> StepResult:
         """Hard, else with the task relaxed, else stop."""
@@ -133,7 +124,7 @@ class VelocityIK(IKSolver):
             empty = np.zeros(0, dtype=int)
             return result_of(problem, np.zeros(n), empty, zeros, np.zeros(m), StepStatus.INFEASIBLE)
         x, z, y, active = found
-        self._previous = frozenset(rows.ids[active].tolist())
+        self._previous = np.sort(rows.ids[active])
         return result_of(problem, x[:n], active, z, y, status)
 
     def _attempt(self, qp: QP) -> Found | None:
@@ -156,7 +147,7 @@ class VelocityIK(IKSolver):
     def _daqp(self, qp: QP) -> Found | None:
         """DAQP on ``[G; A]``, warm-started from the rows active at the previous tick."""
         x, _, exitflag, info = daqp.solve(*daqp_arrays(qp, self._previous), **self.settings)
-        if exitflag < 1 or not np.isfinite(x).all():
+        if exitflag < 1:  # a non-finite x is refused by the checks of _attempt
             return None
         k = qp.h.size
         lam = info["lam"]

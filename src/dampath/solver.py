@@ -146,7 +146,7 @@ class IKSolver(abc.ABC):
         jac, b = self.task.rows(state, xdot_d, target)
         middle = time.perf_counter()
         rows = Rows.stack(
-            [self._rows(k, limit, state, dt) for k, limit in enumerate(self.limits)], self.robot.n
+            [self._rows(limit, state, dt) for limit in self.limits], self.robot.n, self._first_ids
         )
         k_h = self.config.objective.k_h
         problem = TickProblem(
@@ -172,12 +172,12 @@ class IKSolver(abc.ABC):
             )
         return problem
 
-    def _rows(self, k: int, limit: Limit, state: TickState, dt: float) -> Rows:
-        """Limit ``k``'s rows with the tick's ids; a user limit's rows are checked."""
+    def _rows(self, limit: Limit, state: TickState, dt: float) -> Rows:
+        """A limit's rows (local ids); a user limit's rows are checked."""
         rows = limit.rows(state, dt)
         if id(limit) in self._user:
             check_rows(limit, rows, self.robot.n)
-        return rows.shifted(self._first_ids[k])
+        return rows
 
     def solve(self, problem: TickProblem) -> StepResult:
         """The tick's answer to ``problem``; ``timings`` gain ``solve`` and ``total``."""

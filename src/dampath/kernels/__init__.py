@@ -38,11 +38,15 @@ group_minima = implementation.group_minima
 contacts = implementation.contacts
 pair_distances = implementation.pair_distances
 finite = implementation.finite
+bounded = implementation.bounded
+daqp_rows = implementation.daqp_rows
 
 __all__ = [
     "NATIVE",
     "Records",
+    "bounded",
     "contacts",
+    "daqp_rows",
     "displacement",
     "due",
     "finite",

@@ -170,6 +170,45 @@ def finite(const double[:] c, const double[:, :] G, const double[:] h):
     return True
 
 
+def bounded(const double[:] x, double bound):
+    cdef Py_ssize_t i
+    for i in range(x.shape[0]):
+        if not (x[i] - x[i] == 0.0 and -bound <= x[i] <= bound):  # finite, within
+            return False
+    return True
+
+
+def daqp_rows(const double[:, :] G, const double[:] h, const double[:, :] A, const double[:] b,
+              const long[:] ids, const long[::1] previous):
+    cdef Py_ssize_t k = h.shape[0], m = b.shape[0], n = A.shape[1], i, c, lo, hi, mid
+    if G.shape[0] != k or G.shape[1] != n or A.shape[0] != m or ids.shape[0] != k:
+        raise ValueError(f"daqp_rows: G {G.shape[0]}x{G.shape[1]}, h ({k},), A {m}x{n}, "
+                         f"ids ({ids.shape[0]},) do not fit")
+    rows_out, upper_out, lower_out = np.empty((k + m, n)), np.empty(k + m), np.empty(k + m)
+    sense_out = np.zeros(k + m, dtype=np.intc)
+    cdef double[:, ::1] rows = rows_out
+    cdef double[::1] upper = upper_out, lower = lower_out
+    cdef int[::1] sense = sense_out
+    for i in range(k):
+        for c in range(n):
+            rows[i, c] = G[i, c]
+        upper[i], lower[i] = h[i], -1e30
+        lo, hi = 0, previous.shape[0]  # previous is sorted: binary search
+        while lo < hi:
+            mid = (lo + hi) // 2
+            if previous[mid] < ids[i]:
+                lo = mid + 1
+            else:
+                hi = mid
+        if lo < previous.shape[0] and previous[lo] == ids[i]:
+            sense[i] = 1
+    for i in range(m):
+        for c in range(n):
+            rows[k + i, c] = A[i, c]
+        upper[k + i], lower[k + i], sense[k + i] = b[i], b[i], 5
+    return rows_out, upper_out, lower_out, sense_out
+
+
 def pair_distances(const double[::1] d_min, const double[::1] lower, const double[::1] delta,
                    has_pairs, const double[::1] reach):
     cdef const unsigned char[::1] has = has_pairs.view(np.uint8)

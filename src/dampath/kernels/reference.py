@@ -7,6 +7,8 @@ from __future__ import annotations
 import numpy as np
 
 SQRT2 = float(np.sqrt(2.0))
+#: DAQP's "no lower bound" of an inequality row.
+NO_LOWER_BOUND = -1e30
 
 
 def point_rows(
@@ -113,6 +115,30 @@ def finite(c: np.ndarray, G: np.ndarray, h: np.ndarray) -> bool:
     """Whether a problem's gradient ``c`` (n,), rows ``G`` (k, n) and ``h`` (k,) are all
     finite."""
     return bool(np.isfinite(c).all() and np.isfinite(G).all() and np.isfinite(h).all())
+
+
+def bounded(x: np.ndarray, bound: float) -> bool:
+    """Whether every entry of ``x`` (1-D) is finite and at most ``bound`` in magnitude."""
+    return bool(np.isfinite(x).all() and np.abs(x).max(initial=0.0) <= bound)
+
+
+def daqp_rows(
+    G: np.ndarray,
+    h: np.ndarray,
+    A: np.ndarray,
+    b: np.ndarray,
+    ids: np.ndarray,
+    previous: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """DAQP's rows for ``G x <= h, A x = b``: ``[G; A]``, upper ``[h; b]``, lower ``[-1e30;
+    b]`` (no lower bound on G's rows) and sense: 0 an inequality, 1 one whose id (``ids``
+    (k,)) is in ``previous`` (sorted; DAQP's initial working set), 5 an equality."""
+    k = h.size
+    sense = np.zeros(k + b.size, dtype=np.intc)
+    sense[:k] = np.isin(ids, previous)
+    sense[k:] = 5
+    lower = np.concatenate([np.full(k, NO_LOWER_BOUND), b])
+    return np.vstack([G, A]), np.concatenate([h, b]), lower, sense
 
 
 def pair_distances(
