@@ -97,7 +97,7 @@ def measure(ticks: int, block: int = 200, cold: int = 3) -> dict[str, float]:
             seconds = time.perf_counter() - start
             engine = qp.engine
             poses = qp.state.poses[engine._body_joint] @ engine._body_local
-            replay.append((q, poses, np.flatnonzero(engine.narrow.active), result))
+            replay.append((q, poses, engine.narrow.measured, result))
             if i >= cold:
                 samples.setdefault(TICK, []).append(1e6 * seconds)
         calls = [parts.calls(*entry) for entry in replay]

@@ -138,7 +138,7 @@ def test_candidates_are_left_out_only_when_no_contact_and_often():
         pose, twist = scenario.path.at(k * scenario.dt)
         candidates = engine._candidates.copy()
         result = qp.step(q, twist, scenario.dt, target=pose)
-        left_out = np.flatnonzero(candidates & ~engine.narrow.active)
+        left_out = np.setdiff1d(np.flatnonzero(candidates), engine.narrow.measured)
         if left_out.size:
             pin.updateGeometryPlacements(qp.robot.model, qp.state.data, engine.geometry, every)
             pin.computeDistances(engine.geometry, every)

@@ -233,7 +233,7 @@ def test_the_cpp_narrow_phase_equals_pinocchios_on_every_pair(engine):
     witness points and normals (the same calls on the same shapes: seen equal to the bit)."""
     assert isinstance(engine.narrow, CoalNarrowPhase)
     through_pinocchio = NarrowPhase(engine.geometry, engine.n_bodies, engine.pairs)
-    every = np.ones(len(engine.pairs.group), dtype=bool)
+    every = np.arange(len(engine.pairs.group), dtype=np.int64)
     state = TickState(engine.robot)
     cpp = CoalNarrowPhase(engine.geometry, engine.n_bodies, engine.pairs)
     for q in configurations(engine.robot, 4, seed=3):
@@ -242,10 +242,8 @@ def test_the_cpp_narrow_phase_equals_pinocchios_on_every_pair(engine):
         found = []
         for narrow in (cpp, through_pinocchio):
             narrow.place(state.model, state.data, poses)
-            pairs, values = narrow.measure(every.copy())
-            found.append((pairs, values, *narrow.witnesses(pairs, values)))
-        (pairs_a, *a), (pairs_b, *b) = found
-        assert np.array_equal(pairs_a, pairs_b) and pairs_a.size == every.size
+            found.append((narrow.measure(every), *narrow.witnesses(every)))
+        a, b = found
         for x, y in zip(a, b, strict=True):
             assert np.abs(x - y).max() <= 1e-12
 

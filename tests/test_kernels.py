@@ -96,9 +96,10 @@ def test_displacement_and_due(seed, groups):
     assert np.allclose(a, b, equal_nan=True, atol=1e-12)
     near = rng.random(groups) < 0.5
     lower, has = rng.uniform(0.0, 0.3, size=groups), rng.random(groups) < 0.8
-    assert np.array_equal(
-        native.due(a, near, lower, has, 0.02, 0.1), reference.due(b, near, lower, has, 0.02, 0.1)
-    )
+    due = native.due(a, near, lower, has, 0.02, 0.1)
+    assert np.array_equal(due, reference.due(b, near, lower, has, 0.02, 0.1))
+    assert set(due.tolist()) <= set(np.flatnonzero(has).tolist())
+    assert set(np.flatnonzero(np.isnan(a) & has).tolist()) <= set(due.tolist())
 
 
 @settings(max_examples=50, deadline=None)
@@ -113,6 +114,16 @@ def test_group_minima_contacts_and_ranks(entries):
         expected = reference.contacts(group, values, d_min, detection, band)
         assert all(np.array_equal(a, b) for a, b in zip(found, expected, strict=True))
     assert np.array_equal(found[0], np.flatnonzero((values < 0.3) & (values <= d_min[group] + 0.2)))
+    measured = np.arange(group.size, dtype=np.int64)  # the summary of the same entries
+    lower, delta = np.linspace(0.5, 1.0, 5), np.full(5, 0.1)
+    has, reach = np.array([True, True, True, True, False]), np.full(5, 3.0)
+    got = native.summary(measured, values, group, lower, delta, has, reach, 0.3, 0.2)
+    want = reference.summary(measured, values, group, lower, delta, has, reach, 0.3, 0.2)
+    assert all(np.array_equal(a, b) for a, b in zip(got, want, strict=True))
+    assert np.array_equal(got[1], d_min) and all(map(np.array_equal, got[4:], found))
+    assert np.array_equal(
+        got[2], np.where(has, np.where(np.isfinite(d_min), d_min, lower - delta), 3.0)
+    )
     for g in set(group.tolist()):  # and the ranks are those of a sort
         members = np.flatnonzero(group == g)
         order = members[np.lexsort((members, values[members]))]
@@ -166,15 +177,14 @@ def test_records_skip_the_same_pairs(seed, count):
     measured = np.flatnonzero(rng.random(count) < 0.8)  # the others have no record
     values = rng.uniform(0.0, 0.1, size=measured.size)
     candidates = np.flatnonzero(rng.random(count) < 0.9)
-    masks = []
+    found = []
     for records in made:
         records.record(measured, values, *poses[0])
-        wanted = np.zeros(count, dtype=bool)
-        wanted[candidates] = True
-        records.skip(wanted, candidates, *poses[1], 0.005)
-        masks.append(wanted)
-    assert np.array_equal(*masks)
-    kept = masks[0]
+        found.append(records.skip(candidates, *poses[1], 0.005))
+    assert np.array_equal(*found)
+    kept = np.zeros(count, dtype=bool)
+    kept[found[0]] = True
+    assert np.array_equal(found[0], np.sort(found[0]))  # in the candidates' order
     assert not kept[np.setdiff1d(np.arange(count), candidates)].any()
     assert kept[candidates[np.isin(candidates, measured, invert=True)]].all()  # no record
     assert kept[candidates[is_self[candidates]]].all()
@@ -288,3 +298,19 @@ def test_daqp_rows_as_the_reference(seed, k, m):
         assert a.dtype == w.dtype and np.array_equal(a, w)
     assert set(ids[got[3][:k] == 1].tolist()) == set(ids.tolist()) & set(previous.tolist())
     assert np.array_equal(got[3][k:], np.full(m, 5)) and np.array_equal(got[2][k:], b)
+
+
+@settings(max_examples=50, deadline=None)
+@given(seeds, st.integers(0, 12))
+def test_body_poses_as_the_reference(seed, count):
+    """Bodies placed on random joints of 9: native and reference give the same world poses
+    (to rounding: numpy's matrix product sums in its own order)."""
+    rng = np.random.default_rng(seed)
+    joints = np.tile(np.eye(4), (9, 1, 1))
+    joints[:, :3, :3], joints[:, :3, 3] = rotations(rng, 9), rng.normal(size=(9, 3))
+    local = np.tile(np.eye(4), (count, 1, 1))
+    local[:, :3, :3], local[:, :3, 3] = rotations(rng, count), rng.normal(size=(count, 3))
+    body_joint = rng.integers(0, 9, size=count)
+    got = native.body_poses(joints, body_joint, local)
+    assert got.shape == (count, 4, 4) and got.flags.c_contiguous
+    assert np.allclose(got, reference.body_poses(joints, body_joint, local), rtol=0, atol=1e-14)

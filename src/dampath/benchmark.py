@@ -85,11 +85,13 @@ class NativeFloor:
             self.gdata = distance_data(qp.engine.geometry)
             self.active = np.ones(len(qp.engine.geometry.collisionPairs), dtype=bool)
 
-    def seconds(self, state: State, wanted: np.ndarray, result: StepResult) -> float:
+    def seconds(self, state: State, measured: np.ndarray, result: StepResult) -> float:
         """Time of the native calls of the tick ``result`` solved at ``state``, coal on the
-        collision pairs ``wanted`` (mask)."""
-        engine, measured, poses = self.engine, np.flatnonzero(wanted), None
+        collision pairs ``measured`` (indices)."""
+        engine, poses = self.engine, None
         if self.gdata is not None:
+            wanted = np.zeros(self.active.size, dtype=bool)
+            wanted[measured] = True
             for k in np.flatnonzero(wanted != self.active).tolist():
                 switch = (
                     self.gdata.activateCollisionPair
@@ -193,7 +195,7 @@ def measure(scenario: Scenario, ticks: int, block: int = 200, cold: int = 3) -> 
                 result = call(state)
                 elapsed = time.perf_counter() - start
                 if call is calls["dampath QP (daqp)"]:
-                    replay.append((state, reference.engine.narrow.active.copy(), result))
+                    replay.append((state, reference.engine.narrow.measured, result))
                 if i < cold:
                     continue
                 samples[name].append(1e6 * elapsed)

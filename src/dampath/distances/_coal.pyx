@@ -20,7 +20,7 @@ cdef extern from "_coal_core.hpp" namespace "dampath":
         int size()
         int pairs()
         void measure(const double*, int, const long*, int, double*) except +
-        void witnesses(const long*, int, double*, double*) except +
+        void witnesses(const long*, int, double*, double*, double*) except +
 
 #: The coal version this module was compiled against.
 BUILT_WITH = COAL_VERSION.decode()
@@ -65,10 +65,11 @@ cdef class Pairs:
         return out
 
     def witnesses(self, const long[::1] pairs):
-        """Nearest points on the first shapes (k, 3) and normals (k, 3) of measured pairs."""
+        """Of measured ``pairs``: the nearest points on the first shapes (k, 3), those on the
+        second (the first plus distance times normal) (k, 3) and the normals (k, 3)."""
         k = pairs.shape[0]
-        point, normal = np.empty((k, 3)), np.empty((k, 3))
-        cdef double[:, ::1] p = point, n = normal
+        point, other, normal = np.empty((k, 3)), np.empty((k, 3)), np.empty((k, 3))
+        cdef double[:, ::1] p = point, o = other, n = normal
         if k:
-            self.core.witnesses(&pairs[0], k, &p[0, 0], &n[0, 0])
-        return point, normal
+            self.core.witnesses(&pairs[0], k, &p[0, 0], &o[0, 0], &n[0, 0])
+        return point, other, normal

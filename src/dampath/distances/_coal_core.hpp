@@ -70,8 +70,9 @@ class CoalPairs {
       out[i] = result.min_distance;
     }
   }
-  // the nearest point on the first shape (k, 3) and the normal (k, 3) of measured pairs
-  void witnesses(const long* pairs, int k, double* point, double* normal) const {
+  // of measured pairs: the nearest point on the first shape (k, 3), that on the second as
+  // the first plus the distance times the normal (k, 3), and the unit normal (k, 3)
+  void witnesses(const long* pairs, int k, double* point, double* other, double* normal) const {
     for (int i = 0; i < k; ++i) {
       const long p = pairs[i];
       if (p < 0 || p >= this->pairs()) throw std::out_of_range("pair out of range");
@@ -79,6 +80,7 @@ class CoalPairs {
       for (int c = 0; c < 3; ++c) {
         point[3 * i + c] = result.nearest_points[0][c];
         normal[3 * i + c] = result.normal[c];
+        other[3 * i + c] = point[3 * i + c] + result.min_distance * normal[3 * i + c];
       }
     }
   }

@@ -149,41 +149,43 @@ class DistanceEngine:
         """Distances at the configuration of ``state`` (a state of this engine's robot)."""
         if state.model is not self.robot.model:
             raise InputError("state belongs to another robot than this distance engine's")
-        poses = state.poses[self._body_joint] @ self._body_local  # the bodies in the world
+        poses = kernels.body_poses(state.poses, self._body_joint, self._body_local)  # world
         self.narrow.place(state.model, state.data, poses)
         placed = (poses[:, :3, :3], poses[:, :3, 3])
         delta = self.coherence.moved(*placed)
-        if self.coherent:
-            due = np.flatnonzero(
-                self.coherence.due(delta, self.detection_distance, self._has_pairs)
-            )
+        if self.coherent:  # candidates that cannot be within the band of their nearest out
+            due = self.coherence.due(delta, self.detection_distance, self._has_pairs)
+            measured = self.records.skip(self._candidate_list, *placed, self.seam_band)
         else:
-            due = np.flatnonzero(self._has_pairs)
-        wanted = self._candidates.copy()
-        if self.coherent:  # candidates that cannot be within the band of their nearest now
-            self.records.skip(wanted, self._candidate_list, *placed, self.seam_band)
+            due, measured = np.flatnonzero(self._has_pairs), self._candidate_list
         if due.size:
+            wanted = np.zeros(self._candidates.size, dtype=bool)
+            wanted[measured] = True
             self._look(due, placed, wanted)
-        active, values = self.narrow.measure(wanted)
-        self.records.record(active, values, *placed)
-        group = self.pairs.group[active]
-        d_min = kernels.group_minima(group, values, len(self.names))
+            measured = np.flatnonzero(wanted)
+            delta[due] = 0.0  # just looked at
+        values = self.narrow.measure(measured)
+        self.records.record(measured, values, *placed)
+        group, d_min, distance, exact, chosen, rank = kernels.summary(
+            measured,
+            values,
+            self.pairs.group,
+            self.coherence.lower,  # the bound of a pair not measured
+            delta,
+            self._has_pairs,
+            self.pairs.reach,
+            self.detection_distance,
+            self.seam_band,
+        )
         if due.size:
-            self._settle(due, active, values, group, d_min, placed)
+            self._settle(due, measured, values, group, d_min, placed)
             self._candidate_list = np.flatnonzero(self._candidates)
-            delta[due] = 0.0
-        distance, measured = kernels.pair_distances(  # else: a bound
-            d_min, self.coherence.lower, delta, self._has_pairs, self.pairs.reach
-        )
-        chosen, rank = kernels.contacts(
-            group, values, d_min, self.detection_distance, self.seam_band
-        )
-        contacts, contact_distance = active[chosen], values[chosen]
-        p_body, p_other, normal = self.narrow.witnesses(contacts, contact_distance)
+        contacts, contact_distance = measured[chosen], values[chosen]
+        p_body, p_other, normal = self.narrow.witnesses(contacts)
         return DistanceReport(
             names=self.names,
             distance=distance,
-            exact=measured,
+            exact=exact,
             contact_pair=contacts,
             contact_group=group[chosen],
             contact_rank=rank,
@@ -211,7 +213,8 @@ class DistanceEngine:
             self.coherence.looked(scene[far], *placed, lower[far], False)
         if self.coherent:  # of the new candidates, those that their records rule out
             fresh = looked[wanted[looked]]
-            self.records.skip(wanted, fresh, *placed, self.seam_band + self.margin)
+            wanted[fresh] = False
+            wanted[self.records.skip(fresh, *placed, self.seam_band + self.margin)] = True
 
     def _settle(
         self,

@@ -55,7 +55,8 @@ class NarrowPhase:
         # Proxies to coal's results, taken once: they follow every computeDistances, and
         # indexing a Python list is ~9x faster than indexing the bound std::vector.
         self._results = list(self.data.distanceResults)
-        self.active = np.zeros(len(pairs.group), dtype=bool)
+        self.active = np.zeros(len(pairs.group), dtype=bool)  # the pairs switched on
+        self.measured = np.zeros(0, dtype=np.int64)  # the pairs of the last measure
         for k in range(len(pairs.group)):
             self.data.deactivateCollisionPair(k)
 
@@ -64,32 +65,31 @@ class NarrowPhase:
         bodies' world poses (B, 4, 4), are the same placements; unused here)."""
         pin.updateGeometryPlacements(model, data, self.geometry, self.data)
 
-    def measure(self, wanted: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Distances (m) of the collision pairs ``wanted`` (mask (C,)): their indices, in
-        index order, and their signed distances."""
+    def measure(self, pairs: np.ndarray) -> np.ndarray:
+        """Signed distances (m) of the collision pairs ``pairs`` (indices, increasing)."""
+        wanted = np.zeros(self.active.size, dtype=bool)
+        wanted[pairs] = True
         for k in np.flatnonzero(wanted != self.active).tolist():  # only those that change
             if wanted[k]:
                 self.data.activateCollisionPair(k)
             else:
                 self.data.deactivateCollisionPair(k)
-        self.active = wanted
-        indices = np.flatnonzero(wanted)
+        self.active, self.measured = wanted, pairs
         pin.computeDistances(self.geometry, self.data)
         results = self._results
-        return indices, np.array([results[k].min_distance for k in indices.tolist()])
+        return np.array([results[k].min_distance for k in pairs.tolist()], dtype=float)
 
-    def witnesses(
-        self, pairs: np.ndarray, distances: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def witnesses(self, pairs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Witness points on the first and the second side (k, 3) and unit normals (k, 3),
-        from the first towards the second, of measured collision pairs ``pairs`` (k,) at
-        ``distances`` (k,): coal's second point is the first plus distance times normal
-        (penetrations included), so only the first and the normal are read."""
+        from the first towards the second, of measured collision pairs ``pairs`` (k,): coal's
+        second point is the first plus distance times normal (penetrations included), so
+        only the first, the normal and the distance are read."""
         results = self._results
         read = np.array(
             [v for k in pairs.tolist() for v in (results[k].getNearestPoint1(), results[k].normal)]
         ).reshape(-1, 2, 3)
         first, normal = read[:, 0], read[:, 1]
+        distances = np.array([results[k].min_distance for k in pairs.tolist()], dtype=float)
         return first, first + distances[:, None] * normal, normal
 
 
@@ -108,25 +108,21 @@ class CoalNarrowPhase:
             _add_shape(self.core, geometry.geometryObjects[k].geometry)
         for body, other in zip(pairs.body.tolist(), pairs.other.tolist(), strict=True):
             self.core.pair(body, other, GJK_TOLERANCE)
-        self.active = np.zeros(len(pairs.group), dtype=bool)
+        self.measured = np.zeros(0, dtype=np.int64)  # the pairs of the last measure
         self._poses = np.tile(np.eye(4), (n_bodies, 1, 1))
 
     def place(self, model: pin.Model, data: pin.Data, poses: np.ndarray) -> None:
         """The bodies' world poses ``poses`` (B, 4, 4) for the next measure."""
         self._poses = np.ascontiguousarray(poses, dtype=float)
 
-    def measure(self, wanted: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def measure(self, pairs: np.ndarray) -> np.ndarray:
         """As :meth:`NarrowPhase.measure`."""
-        self.active = wanted
-        indices = np.flatnonzero(wanted)
-        return indices, self.core.measure(self._poses, indices)
+        self.measured = pairs
+        return self.core.measure(self._poses, pairs)
 
-    def witnesses(
-        self, pairs: np.ndarray, distances: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def witnesses(self, pairs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """As :meth:`NarrowPhase.witnesses`."""
-        first, normal = self.core.witnesses(np.ascontiguousarray(pairs, dtype=np.int64))
-        return first, first + distances[:, None] * normal, normal
+        return self.core.witnesses(pairs)
 
 
 def _add_shape(core: object, shape: coal.CollisionGeometry) -> None:

@@ -35,8 +35,8 @@ pose_fault = implementation.pose_fault
 settle = implementation.settle
 Records = implementation.Records
 group_minima = implementation.group_minima
-contacts = implementation.contacts
-pair_distances = implementation.pair_distances
+summary = implementation.summary
+body_poses = implementation.body_poses
 finite = implementation.finite
 bounded = implementation.bounded
 daqp_rows = implementation.daqp_rows
@@ -44,8 +44,8 @@ daqp_rows = implementation.daqp_rows
 __all__ = [
     "NATIVE",
     "Records",
+    "body_poses",
     "bounded",
-    "contacts",
     "daqp_rows",
     "displacement",
     "due",
@@ -54,11 +54,11 @@ __all__ = [
     "look",
     "manipulability",
     "misses",
-    "pair_distances",
     "pair_rows",
     "point_rows",
     "pose_fault",
     "potential",
     "reference",
     "settle",
+    "summary",
 ]

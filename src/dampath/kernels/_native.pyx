@@ -146,7 +146,7 @@ def displacement(const double[:, :, :] rotations, const double[:, :] translation
     return out
 
 
-def group_minima(const long[::1] group, const double[::1] values, Py_ssize_t groups):
+cpdef group_minima(const long[::1] group, const double[::1] values, Py_ssize_t groups):
     cdef Py_ssize_t k = group.shape[0], i
     d_min_out = np.full(groups, np.inf)
     cdef double[::1] d_min = d_min_out
@@ -209,8 +209,8 @@ def daqp_rows(const double[:, :] G, const double[:] h, const double[:, :] A, con
     return rows_out, upper_out, lower_out, sense_out
 
 
-def pair_distances(const double[::1] d_min, const double[::1] lower, const double[::1] delta,
-                   has_pairs, const double[::1] reach):
+cpdef pair_distances(const double[::1] d_min, const double[::1] lower,
+                     const double[::1] delta, has_pairs, const double[::1] reach):
     cdef const unsigned char[::1] has = has_pairs.view(np.uint8)
     cdef Py_ssize_t count = d_min.shape[0], g
     distance_out, exact_out = np.empty(count), np.zeros(count, dtype=bool)
@@ -226,8 +226,8 @@ def pair_distances(const double[::1] d_min, const double[::1] lower, const doubl
     return distance_out, exact_out
 
 
-def contacts(const long[::1] group, const double[::1] values, const double[::1] d_min,
-             double detection, double band):
+cpdef contacts(const long[::1] group, const double[::1] values, const double[::1] d_min,
+               double detection, double band):
     cdef Py_ssize_t count = group.shape[0], k = 0, i, j
     chosen_out = np.empty(count, dtype=np.int64)
     cdef long[::1] chosen = chosen_out
@@ -245,6 +245,38 @@ def contacts(const long[::1] group, const double[::1] values, const double[::1] 
                 else:
                     rank[j] += 1
     return chosen_out[:k], rank_out
+
+
+def summary(const long[::1] measured, const double[::1] values, const long[::1] pair_group,
+            const double[::1] lower, const double[::1] delta, has_pairs,
+            const double[::1] reach, double detection, double band):
+    cdef Py_ssize_t k = measured.shape[0], i
+    group_out = np.empty(k, dtype=np.int64)
+    cdef long[::1] group = group_out
+    for i in range(k):
+        group[i] = pair_group[measured[i]]
+    d_min = group_minima(group_out, values, lower.shape[0])
+    distance, exact = pair_distances(d_min, lower, delta, has_pairs, reach)
+    chosen, rank = contacts(group_out, values, d_min, detection, band)
+    return group_out, d_min, distance, exact, chosen, rank
+
+
+def body_poses(const double[:, :, :] joints, const long[::1] body_joint,
+               const double[:, :, ::1] local):
+    cdef Py_ssize_t count = body_joint.shape[0], b, r, c, k
+    cdef long j
+    cdef double acc
+    out = np.empty((count, 4, 4))
+    cdef double[:, :, ::1] poses = out
+    for b in range(count):
+        j = body_joint[b]
+        for r in range(4):
+            for c in range(4):
+                acc = 0.0
+                for k in range(4):
+                    acc = acc + joints[j, r, k] * local[b, k, c]
+                poses[b, r, c] = acc
+    return out
 
 
 def look(const double[:, :, :] rotations, const double[:, :] translations,
@@ -401,29 +433,31 @@ cdef class Records:
         self.rotation_ref = np.zeros((count, 3, 3))
         self.translation_ref = np.zeros((count, 3))
 
-    def skip(self, wanted, const long[::1] candidates, const double[:, :, :] rotations,
+    def skip(self, const long[::1] candidates, const double[:, :, :] rotations,
              const double[:, :] translations, double band):
-        cdef unsigned char[::1] mark = wanted.view(np.uint8)
         cdef const unsigned char[::1] is_self = self.is_self
         cdef const long[::1] body = self.body, group = self.group
         cdef double[::1] last = self.last, delta = self.delta, upper = self.upper
         cdef double[:, :, ::1] R = self.rotation_ref
         cdef double[:, ::1] T = self.translation_ref
-        cdef Py_ssize_t count = candidates.shape[0], k, c, i
+        cdef Py_ssize_t count = candidates.shape[0], k, c, i, n = 0
+        kept_out = np.empty(count, dtype=np.int64)
+        cdef long[::1] kept = kept_out
         for i in range(upper.shape[0]):
             upper[i] = INFINITY
-        for k in range(count):  # the marked pairs with a record: displacement, upper bounds
+        for k in range(count):  # the pairs with a record: displacement, upper bounds
             c = candidates[k]
-            if not mark[c] or is_self[c] or last[c] != last[c]:
+            if is_self[c] or last[c] != last[c]:
                 continue
             delta[c] = _moved(rotations, translations, body[c], R, T, c, self.extent[body[c]])
             if last[c] + delta[c] < upper[group[c]]:
                 upper[group[c]] = last[c] + delta[c]
         for k in range(count):
             c = candidates[k]
-            if mark[c] and not is_self[c] and last[c] == last[c]:
-                if last[c] - delta[c] > upper[group[c]] + band:
-                    mark[c] = 0
+            if is_self[c] or last[c] != last[c] or last[c] - delta[c] <= upper[group[c]] + band:
+                kept[n] = c
+                n += 1
+        return kept_out[:n]
 
     def record(self, const long[::1] measured, const double[::1] values,
                const double[:, :, :] rotations, const double[:, :] translations):
@@ -444,18 +478,22 @@ def due(delta, near, lower, has_pairs, double margin, double detection):
 
 cdef _due(const double[::1] delta, const unsigned char[::1] near, const double[::1] lower,
           const unsigned char[::1] has_pairs, double margin, double detection):
-    cdef Py_ssize_t count = delta.shape[0], g
+    cdef Py_ssize_t count = delta.shape[0], g, n = 0
     cdef double d
-    out = np.zeros(count, dtype=bool)
-    cdef unsigned char[::1] stale = out.view(np.uint8)
+    cdef bint stale
+    out = np.empty(count, dtype=np.int64)
+    cdef long[::1] chosen = out
     for g in range(count):
         if not has_pairs[g]:
             continue
         d = delta[g]
         if d != d:  # never looked at
-            stale[g] = 1
+            stale = True
         elif near[g]:
-            stale[g] = d > 0.5 * margin
+            stale = d > 0.5 * margin
         else:
-            stale[g] = lower[g] - d <= detection
-    return out
+            stale = lower[g] - d <= detection
+        if stale:
+            chosen[n] = g
+            n += 1
+    return out[:n]

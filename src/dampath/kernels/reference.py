@@ -166,6 +166,34 @@ def contacts(
     return chosen, ranks(group[chosen], values[chosen])
 
 
+def summary(
+    measured: np.ndarray,
+    values: np.ndarray,
+    pair_group: np.ndarray,
+    lower: np.ndarray,
+    delta: np.ndarray,
+    has_pairs: np.ndarray,
+    reach: np.ndarray,
+    detection: float,
+    band: float,
+) -> tuple[np.ndarray, ...]:
+    """What one measurement gives, in one call: of the collision pairs ``measured`` (at
+    ``values``), their monitored pairs ``group`` (``pair_group[measured]``); per monitored
+    pair (P = ``lower.size``) its minimum ``d_min`` (:func:`group_minima`), its
+    ``distance`` and ``exact`` flag (:func:`pair_distances`); the contacts ``chosen`` and
+    their ``rank`` (:func:`contacts`)."""
+    group = pair_group[measured]
+    d_min = group_minima(group, values, lower.size)
+    distance, exact = pair_distances(d_min, lower, delta, has_pairs, reach)
+    return group, d_min, distance, exact, *contacts(group, values, d_min, detection, band)
+
+
+def body_poses(joints: np.ndarray, body_joint: np.ndarray, local: np.ndarray) -> np.ndarray:
+    """World poses (B, 4, 4) of bodies at placements ``local`` (B, 4, 4) on the joints
+    ``body_joint`` (B,), from the joints' world poses ``joints`` (njoints, 4, 4)."""
+    return joints[body_joint] @ local
+
+
 def ranks(group: np.ndarray, values: np.ndarray) -> np.ndarray:
     """Each entry's rank in its group, 1 for the smallest (ties: the earlier entry first)."""
     order = np.lexsort((np.arange(values.size), values, group))
@@ -185,11 +213,12 @@ def due(
     margin: float,
     detection: float,
 ) -> np.ndarray:
-    """Pairs (with collision pairs) to look at again: never looked at (NaN delta), near ones
-    that moved by more than half the margin, far ones whose bound is within detection."""
+    """Pairs (indices, among those with collision pairs) to look at again: never looked at
+    (NaN delta), near ones that moved by more than half the margin, far ones whose bound is
+    within detection."""
     with np.errstate(invalid="ignore"):
         stale = np.where(near, delta > 0.5 * margin, lower - delta <= detection)
-    return (stale | np.isnan(delta)) & has_pairs
+    return np.flatnonzero((stale | np.isnan(delta)) & has_pairs)
 
 
 def pose_fault(pose: np.ndarray, reach: float, orthonormal: float) -> int:
@@ -246,21 +275,19 @@ class Records:
 
     def skip(
         self,
-        wanted: np.ndarray,
         candidates: np.ndarray,
         rotations: np.ndarray,
         translations: np.ndarray,
         band: float,
-    ) -> None:
-        """Unmark in ``wanted`` the pairs of ``candidates`` (indices, the only ones marked)
-        that cannot be within ``band`` of their group's minimum with the bodies now at
-        (``rotations``, ``translations``): a pair has moved
-        by at most delta since its record (the bound of :func:`displacement`), so it is
-        within ``last +- delta``; its group's minimum is at most U, the least
-        ``last + delta`` of the group's marked pairs; a pair with ``last - delta > U +
-        band`` is unmarked. Pairs with no record and self pairs stay marked."""
-        c = candidates[wanted[candidates] & ~self.is_self[candidates]]
-        c = c[np.isfinite(self.last[c])]
+    ) -> np.ndarray:
+        """The pairs of ``candidates`` (indices) that may be within ``band`` of their group's
+        minimum with the bodies now at (``rotations``, ``translations``), in order: a pair
+        has moved by at most delta since its record (the bound of :func:`displacement`), so
+        it is within ``last +- delta``; its group's minimum is at most U, the least ``last +
+        delta`` of the group's candidates; a pair with ``last - delta > U + band`` is left
+        out. Pairs with no record and self pairs are kept."""
+        recorded = ~self.is_self[candidates] & np.isfinite(self.last[candidates])
+        c = candidates[recorded]
         b, last = self.body[c], self.last[c]
         delta = _moved(
             rotations[b],
@@ -271,7 +298,9 @@ class Records:
         )
         upper = np.full(self.groups, np.inf)
         np.minimum.at(upper, self.group[c], last + delta)
-        wanted[c[last - delta > upper[self.group[c]] + band]] = False
+        kept = np.ones(candidates.size, dtype=bool)
+        kept[np.flatnonzero(recorded)[last - delta > upper[self.group[c]] + band]] = False
+        return candidates[kept]
 
     def record(
         self,
