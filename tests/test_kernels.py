@@ -314,3 +314,17 @@ def test_body_poses_as_the_reference(seed, count):
     got = native.body_poses(joints, body_joint, local)
     assert got.shape == (count, 4, 4) and got.flags.c_contiguous
     assert np.allclose(got, reference.body_poses(joints, body_joint, local), rtol=0, atol=1e-14)
+
+
+@settings(max_examples=100, deadline=None)
+@given(seeds, st.integers(0, 20))
+def test_distance_rows_as_the_reference(seed, k):
+    """Contacts of 6 monitored pairs, ranks 1..3 (ties of local ids included): native and
+    reference give the same dampers in the same (stable) order of local ids."""
+    rng = np.random.default_rng(seed)
+    group, rank = rng.integers(0, 6, size=k), rng.integers(1, 4, size=k)
+    distance, rows = rng.uniform(-0.01, 0.1, size=k), rng.normal(size=(k, 8))
+    got = native.distance_rows(group, rank, distance, rows, 6, 0.02, 0.5, 1e-3)
+    want = reference.distance_rows(group, rank, distance, rows, 6, 0.02, 0.5, 1e-3)
+    assert all(np.array_equal(a, b) for a, b in zip(got, want, strict=True))
+    assert np.array_equal(got[0], np.sort(group + 6 * (rank - 1)))

@@ -24,12 +24,13 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from dampath import kernels
 from dampath.errors import InputError
 from dampath.robots.robot import Robot
 from dampath.state import TickState
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)  # not frozen: a frozen one costs ~1 us more per tick to build
 class Rows:
     """Rows ``G qdot <= h``: ``ids`` (k,), ``names`` (k,), ``G`` (k, n), ``h`` (k,).
 
@@ -207,14 +208,18 @@ class DistanceLimits:
             raise InputError("DistanceLimits needs a state with a distance engine")
         if not report.contact_pair.size:
             return Rows.empty(state.robot.n)
-        local = report.contact_group + len(self.names) * (report.contact_rank - 1)
-        order = np.argsort(local, kind="stable")
-        local = local[order]
+        local, G, h, value = kernels.distance_rows(
+            report.contact_group,
+            report.contact_rank,
+            report.contact_distance,
+            report.rows,
+            len(self.names),
+            self.safety,
+            self.gain,
+            dt,
+        )
         names, family = self._labels(local)
-        value = self.safety - report.contact_distance[order]
-        gains = np.full(value.size, self.gain)
-        h = (-self.gain / dt) * value
-        return Rows(local, names, -report.rows[order], h, value, gains, family)
+        return Rows(local, names, G, h, value, np.full(value.size, self.gain), family)
 
     def _labels(self, local: np.ndarray) -> tuple[tuple[str, ...], tuple[str, ...]]:
         """The names and families of the rows of local ids ``local`` (sorted); those of the

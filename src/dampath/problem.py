@@ -17,7 +17,7 @@ from dampath.distances import DistanceReport
 from dampath.limits import Rows
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)  # not frozen: a frozen one costs ~1 us more per tick to build
 class TickProblem:
     """The QP of one tick; see the module docstring. ``q`` (n,) the configuration it was
     built at; ``H`` and ``grad_H`` (n,) are kept for the working-set method's multipliers;

@@ -25,7 +25,7 @@ class StepStatus(enum.StrEnum):
     DEGENERATE = "degenerate"
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)  # not frozen: a frozen one costs ~1 us more per tick to build
 class StepResult:
     """One tick's answer.
 

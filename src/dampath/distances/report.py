@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)  # not frozen: a frozen one costs ~1 us more per tick to build
 class DistanceReport:
     """Distances of every monitored pair at one configuration (world frame, m).
 

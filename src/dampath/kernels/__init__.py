@@ -39,6 +39,7 @@ summary = implementation.summary
 body_poses = implementation.body_poses
 finite = implementation.finite
 bounded = implementation.bounded
+distance_rows = implementation.distance_rows
 daqp_rows = implementation.daqp_rows
 
 __all__ = [
@@ -48,6 +49,7 @@ __all__ = [
     "bounded",
     "daqp_rows",
     "displacement",
+    "distance_rows",
     "due",
     "finite",
     "group_minima",

@@ -170,6 +170,32 @@ def finite(const double[:] c, const double[:, :] G, const double[:] h):
     return True
 
 
+def distance_rows(const long[::1] group, const long[::1] rank, const double[::1] distance,
+                  const double[:, ::1] rows, long pairs, double safety, double gain, double dt):
+    cdef Py_ssize_t k = group.shape[0], n = rows.shape[1], i, j, c
+    cdef double scale = -gain / dt
+    local_out, order_out = np.empty(k, dtype=np.int64), np.empty(k, dtype=np.int64)
+    cdef long[::1] local = local_out, order = order_out
+    G_out, h_out, value_out = np.empty((k, n)), np.empty(k), np.empty(k)
+    cdef double[:, ::1] G = G_out
+    cdef double[::1] h = h_out, value = value_out
+    for i in range(k):  # insertion sort by local id, stable (the contacts are few)
+        j = i
+        while j > 0 and group[order[j - 1]] + pairs * (rank[order[j - 1]] - 1) > \
+                group[i] + pairs * (rank[i] - 1):
+            order[j] = order[j - 1]
+            j -= 1
+        order[j] = i
+    for i in range(k):
+        j = order[i]
+        local[i] = group[j] + pairs * (rank[j] - 1)
+        value[i] = safety - distance[j]
+        h[i] = scale * value[i]
+        for c in range(n):
+            G[i, c] = -rows[j, c]
+    return local_out, G_out, h_out, value_out
+
+
 def bounded(const double[:] x, double bound):
     cdef Py_ssize_t i
     for i in range(x.shape[0]):

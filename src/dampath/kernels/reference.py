@@ -117,6 +117,26 @@ def finite(c: np.ndarray, G: np.ndarray, h: np.ndarray) -> bool:
     return bool(np.isfinite(c).all() and np.isfinite(G).all() and np.isfinite(h).all())
 
 
+def distance_rows(
+    group: np.ndarray,
+    rank: np.ndarray,
+    distance: np.ndarray,
+    rows: np.ndarray,
+    pairs: int,
+    safety: float,
+    gain: float,
+    dt: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The velocity dampers of k contacts (monitored pair ``group``, ``rank`` in it, at
+    ``distance`` with dd/dq ``rows`` (k, n)) in the order of their local ids ``group +
+    pairs (rank - 1)`` (stable): the ids, G = -dd/dq, h = -gain R / dt and R = safety -
+    distance (m)."""
+    local = group + pairs * (rank - 1)
+    order = np.argsort(local, kind="stable")
+    value = safety - distance[order]
+    return local[order], -rows[order], (-gain / dt) * value, value
+
+
 def bounded(x: np.ndarray, bound: float) -> bool:
     """Whether every entry of ``x`` (1-D) is finite and at most ``bound`` in magnitude."""
     return bool(np.isfinite(x).all() and np.abs(x).max(initial=0.0) <= bound)
