@@ -14,6 +14,7 @@ installs.
 import importlib.util
 from pathlib import Path
 
+import numpy
 from Cython.Build import cythonize
 from setuptools import Extension, setup
 
@@ -50,6 +51,8 @@ def coal_extension() -> Extension | None:
 kernels = Extension(
     "dampath.kernels._native",
     ["src/dampath/kernels/_native.pyx"],
+    include_dirs=[numpy.get_include()],  # the kernels reach arrays through numpy's C API
+    define_macros=[("NPY_NO_DEPRECATED_API", "NPY_1_7_API_VERSION")],
     extra_compile_args=["-O3"],
     optional=True,
 )

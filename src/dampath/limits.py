@@ -89,7 +89,7 @@ class Rows:
         """All rows of ``parts``, in order, part k's ids shifted by ``first_ids[k]`` (none
         by default)."""
         shifts = [0] * len(parts) if first_ids is None else first_ids
-        kept = [(p, f) for p, f in zip(parts, shifts, strict=True) if len(p)]
+        kept = [(p, f) for p, f in zip(parts, shifts, strict=True) if p.h.size]
         if not kept:
             return Rows.empty(n)
         if len(kept) == 1:
@@ -98,7 +98,7 @@ class Rows:
         return Rows(
             np.concatenate([p.ids + first for p, first in kept]),
             sum((p.names for p, _ in kept), ()),
-            np.vstack([p.G for p, _ in kept]),
+            np.concatenate([p.G for p, _ in kept]),  # (k_i, n) each
             np.concatenate([p.h for p, _ in kept]),
             np.concatenate([p.value for p, _ in kept]),
             np.concatenate([p.gain for p, _ in kept]),

@@ -124,8 +124,9 @@ class VelocityIK(IKSolver):
             empty = np.zeros(0, dtype=int)
             return result_of(problem, np.zeros(n), empty, zeros, np.zeros(m), StepStatus.INFEASIBLE)
         x, z, y, active = found
-        self._previous = np.sort(rows.ids[active])
-        return result_of(problem, x[:n], active, z, y, status)
+        result = result_of(problem, x[:n], active, z, y, status)
+        self._previous = np.sort(result.active)
+        return result
 
     def _attempt(self, qp: QP) -> Found | None:
         """One solve, or None: the backend failed (whatever it raised), or its answer is not

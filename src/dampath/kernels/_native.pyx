@@ -1,66 +1,199 @@
 # cython: language_level=3, boundscheck=False, wraparound=False, cdivision=True
 """The tick's numeric kernels in C (Cython); :mod:`dampath.kernels.reference` holds the
-numpy twin of every function, with the same signature and documentation."""
+numpy twin of every function, with the same signature and documentation.
+
+The kernels of every tick reach their arrays by pointer (``F1``.. below): a typed
+memoryview costs ~120 ns to take from a numpy array, a pointer ~5 ns (measured: 7 arrays,
+0.88 us against 0.06 us), and a tick passes some eighty arrays. The due ticks' kernels
+(``look``, ``settle``) and ``pose_fault`` keep memoryviews."""
 
 import numpy as np
 
+cimport numpy as cnp
 from libc.math cimport INFINITY, NAN, sqrt
+from libc.stdint cimport int64_t
+
+cnp.import_array()
 
 
-cdef inline double _row(const double[:, :] J, const double[:, ::1] support, Py_ssize_t joint,
-                        double px, double py, double pz, double dx, double dy, double dz,
-                        Py_ssize_t c) noexcept nogil:
+# Arrays by pointer, strides in elements (any layout: Pinocchio's J is column-major, the
+# rotations are slices of the poses).
+ctypedef struct F1:
+    double* p
+    Py_ssize_t n, s
+
+ctypedef struct F2:
+    double* p
+    Py_ssize_t n0, n1, s0, s1
+
+ctypedef struct F3:
+    double* p
+    Py_ssize_t n0, n1, n2, s0, s1, s2
+
+ctypedef struct I1:
+    int64_t* p
+    Py_ssize_t n, s
+
+ctypedef struct B1:
+    unsigned char* p
+    Py_ssize_t n, s
+
+
+cdef cnp.ndarray _array(object a, int kind, int ndim):
+    """``a`` as an array of ``ndim`` dimensions and type ``kind``, or TypeError."""
+    if not cnp.PyArray_Check(a):
+        raise TypeError(f"a numpy array is needed, got {type(a).__name__}")
+    cdef cnp.ndarray x = <cnp.ndarray>a
+    cdef int found = cnp.PyArray_TYPE(x)
+    if kind == cnp.NPY_BOOL and found == cnp.NPY_UINT8:
+        found = cnp.NPY_BOOL
+    if found != kind or cnp.PyArray_NDIM(x) != ndim:
+        want = np.dtype(cnp.PyArray_DescrFromType(kind))
+        raise TypeError(f"an array of {ndim} dimensions of {want} is needed, got {a.dtype} of "
+                        f"shape {a.shape}")
+    return x
+
+
+cdef inline F1 f1(object a) except *:
+    cdef cnp.ndarray x = _array(a, cnp.NPY_DOUBLE, 1)
+    cdef F1 v
+    v.p, v.n, v.s = <double*>cnp.PyArray_DATA(x), cnp.PyArray_DIM(x, 0), cnp.PyArray_STRIDE(x, 0) // 8
+    return v
+
+
+cdef inline F2 f2(object a) except *:
+    cdef cnp.ndarray x = _array(a, cnp.NPY_DOUBLE, 2)
+    cdef F2 v
+    v.p, v.n0, v.n1 = <double*>cnp.PyArray_DATA(x), cnp.PyArray_DIM(x, 0), cnp.PyArray_DIM(x, 1)
+    v.s0, v.s1 = cnp.PyArray_STRIDE(x, 0) // 8, cnp.PyArray_STRIDE(x, 1) // 8
+    return v
+
+
+cdef inline F3 f3(object a) except *:
+    cdef cnp.ndarray x = _array(a, cnp.NPY_DOUBLE, 3)
+    cdef F3 v
+    v.p = <double*>cnp.PyArray_DATA(x)
+    v.n0, v.n1, v.n2 = cnp.PyArray_DIM(x, 0), cnp.PyArray_DIM(x, 1), cnp.PyArray_DIM(x, 2)
+    v.s0, v.s1 = cnp.PyArray_STRIDE(x, 0) // 8, cnp.PyArray_STRIDE(x, 1) // 8
+    v.s2 = cnp.PyArray_STRIDE(x, 2) // 8
+    return v
+
+
+cdef inline I1 i1(object a) except *:
+    cdef cnp.ndarray x = _array(a, cnp.NPY_INT64, 1)
+    cdef I1 v
+    v.p, v.n, v.s = <int64_t*>cnp.PyArray_DATA(x), cnp.PyArray_DIM(x, 0), cnp.PyArray_STRIDE(x, 0) // 8
+    return v
+
+
+cdef inline B1 b1(object a) except *:
+    cdef cnp.ndarray x = _array(a, cnp.NPY_BOOL, 1)
+    cdef B1 v
+    v.p, v.n, v.s = <unsigned char*>cnp.PyArray_DATA(x), cnp.PyArray_DIM(x, 0), cnp.PyArray_STRIDE(x, 0)
+    return v
+
+
+cdef inline double at1(F1 a, Py_ssize_t i) noexcept nogil:
+    return a.p[i * a.s]
+
+
+cdef inline double at2(F2 a, Py_ssize_t i, Py_ssize_t j) noexcept nogil:
+    return a.p[i * a.s0 + j * a.s1]
+
+
+cdef inline double at3(F3 a, Py_ssize_t i, Py_ssize_t j, Py_ssize_t k) noexcept nogil:
+    return a.p[i * a.s0 + j * a.s1 + k * a.s2]
+
+
+cdef inline int64_t ix(I1 a, Py_ssize_t i) noexcept nogil:
+    return a.p[i * a.s]
+
+
+cdef inline cnp.ndarray _new(int kind, Py_ssize_t n0, Py_ssize_t n1=-1, Py_ssize_t n2=-1):
+    """A new C-ordered array of type ``kind`` and shape (n0[, n1[, n2]])."""
+    cdef cnp.npy_intp dims[3]
+    dims[0], dims[1], dims[2] = n0, n1, n2
+    return cnp.PyArray_EMPTY(1 if n1 < 0 else (2 if n2 < 0 else 3), dims, kind, 0)
+
+
+cdef inline double* dp(cnp.ndarray a) noexcept:
+    return <double*>cnp.PyArray_DATA(a)
+
+
+cdef inline int64_t* lp(cnp.ndarray a) noexcept:
+    return <int64_t*>cnp.PyArray_DATA(a)
+
+
+cdef inline unsigned char* bp(cnp.ndarray a) noexcept:
+    return <unsigned char*>cnp.PyArray_DATA(a)
+
+
+cdef inline void _need(bint ok, str what) except *:
+    if not ok:
+        raise ValueError(what)
+
+
+cdef inline double _row(F2 J, F2 support, Py_ssize_t joint, double px, double py, double pz,
+                        double dx, double dy, double dz, Py_ssize_t c) noexcept nogil:
     cdef double cx = py * dz - pz * dy, cy = pz * dx - px * dz, cz = px * dy - py * dx
-    return (dx * J[0, c] + dy * J[1, c] + dz * J[2, c]
-            + cx * J[3, c] + cy * J[4, c] + cz * J[5, c]) * support[joint, c]
+    return (dx * at2(J, 0, c) + dy * at2(J, 1, c) + dz * at2(J, 2, c)
+            + cx * at2(J, 3, c) + cy * at2(J, 4, c) + cz * at2(J, 5, c)) * at2(support, joint, c)
 
 
-def point_rows(const double[:, :] J, const double[:, ::1] support, const long[::1] joints,
-               const double[:, ::1] points, const double[:, ::1] directions):
-    cdef Py_ssize_t k = joints.shape[0], n = J.shape[1], i, c
-    out = np.empty((k, n))
-    cdef double[:, ::1] rows = out
+def point_rows(J_, support_, joints_, points_, directions_):
+    cdef F2 J = f2(J_), support = f2(support_), points = f2(points_), directions = f2(directions_)
+    cdef I1 joints = i1(joints_)
+    cdef Py_ssize_t k = joints.n, n = J.n1, i, c
+    out = _new(cnp.NPY_DOUBLE, k, n)
+    cdef double* rows = dp(out)
     for i in range(k):
         for c in range(n):
-            rows[i, c] = _row(J, support, joints[i], points[i, 0], points[i, 1], points[i, 2],
-                              directions[i, 0], directions[i, 1], directions[i, 2], c)
+            rows[i * n + c] = _row(J, support, ix(joints, i), at2(points, i, 0), at2(points, i, 1),
+                                   at2(points, i, 2), at2(directions, i, 0),
+                                   at2(directions, i, 1), at2(directions, i, 2), c)
     return out
 
 
-def pair_rows(const double[:, :] J, const double[:, ::1] support, const long[::1] body,
-              const double[:, ::1] body_points, const long[::1] other,
-              const double[:, ::1] other_points, const double[:, ::1] directions):
-    cdef Py_ssize_t k = body.shape[0], n = J.shape[1], i, c
-    out = np.empty((k, n))
-    cdef double[:, ::1] rows = out
+def pair_rows(J_, support_, body_, body_points_, other_, other_points_, directions_):
+    cdef F2 J = f2(J_), support = f2(support_), body_points = f2(body_points_)
+    cdef F2 other_points = f2(other_points_), directions = f2(directions_)
+    cdef I1 body = i1(body_), other = i1(other_)
+    cdef Py_ssize_t k = body.n, n = J.n1, i, c
+    out = _new(cnp.NPY_DOUBLE, k, n)
+    cdef double* rows = dp(out)
     cdef double dx, dy, dz
     for i in range(k):
-        dx, dy, dz = directions[i, 0], directions[i, 1], directions[i, 2]
+        dx, dy, dz = at2(directions, i, 0), at2(directions, i, 1), at2(directions, i, 2)
         for c in range(n):
-            rows[i, c] = (
-                _row(J, support, other[i], other_points[i, 0], other_points[i, 1],
-                     other_points[i, 2], dx, dy, dz, c)
-                - _row(J, support, body[i], body_points[i, 0], body_points[i, 1],
-                       body_points[i, 2], dx, dy, dz, c))
+            rows[i * n + c] = (
+                _row(J, support, ix(other, i), at2(other_points, i, 0), at2(other_points, i, 1),
+                     at2(other_points, i, 2), dx, dy, dz, c)
+                - _row(J, support, ix(body, i), at2(body_points, i, 0), at2(body_points, i, 1),
+                       at2(body_points, i, 2), dx, dy, dz, c))
     return out
 
 
-def manipulability(const double[:, :] J, const double[::1] mask, hessian, double weight,
-                   double eps):
-    cdef Py_ssize_t n = J.shape[1], r, s, i, c, k
-    cdef double[:] H = np.asarray(hessian).ravel(order="C")  # memory order: r + 6 (i + n k)
-    cdef double[:, ::1] jac = np.empty((6, n))
-    cdef double[:, ::1] W = np.empty((6, n))
+def manipulability(J_, mask_, hessian, double weight, double eps):
+    cdef F2 J = f2(J_)
+    cdef F1 mask = f1(mask_)
+    cdef Py_ssize_t n = J.n1, r, s, i, c, k
+    cdef F3 raw = f3(hessian)  # Pinocchio's: column-major data labelled C-ordered (6, n, n)
+    _need(raw.n0 == 6 and raw.n1 == n and raw.n2 == n and raw.s2 == 1 and raw.s1 == n
+          and raw.s0 == n * n, "manipulability: the kinematic Hessian must be a C-ordered (6, n, n)")
+    cdef double* H = raw.p  # memory order: r + 6 (i + n k)
+    jac_, W_ = _new(cnp.NPY_DOUBLE, 6, n), _new(cnp.NPY_DOUBLE, 6, n)
+    cdef double* jac = dp(jac_)
+    cdef double* W = dp(W_)
     cdef double L[6][6]
     cdef double acc, value
     for r in range(6):
         for c in range(n):
-            jac[r, c] = J[r, c] * mask[c]
+            jac[r * n + c] = at2(J, r, c) * at1(mask, c)
     for r in range(6):  # Cholesky of A = jac jac^T + eps I, lower triangle
         for s in range(r + 1):
             acc = eps if r == s else 0.0
             for c in range(n):
-                acc += jac[r, c] * jac[s, c]
+                acc += jac[r * n + c] * jac[s * n + c]
             for i in range(s):
                 acc -= L[r][i] * L[s][i]
             if r == s:
@@ -72,236 +205,272 @@ def manipulability(const double[:, :] J, const double[::1] mask, hessian, double
         value /= L[r][r]  # weight / sqrt(det A) = weight / prod diag(L)
     for c in range(n):  # W = A^-1 jac: L y = jac, then L^T w = y
         for r in range(6):
-            acc = jac[r, c]
+            acc = jac[r * n + c]
             for i in range(r):
-                acc -= L[r][i] * W[i, c]
-            W[r, c] = acc / L[r][r]
+                acc -= L[r][i] * W[i * n + c]
+            W[r * n + c] = acc / L[r][r]
         for r in range(5, -1, -1):
-            acc = W[r, c]
+            acc = W[r * n + c]
             for i in range(r + 1, 6):
-                acc -= L[i][r] * W[i, c]
-            W[r, c] = acc / L[r][r]
-    grad = np.zeros(n)
-    cdef double[::1] g = grad
+                acc -= L[i][r] * W[i * n + c]
+            W[r * n + c] = acc / L[r][r]
+    grad = _new(cnp.NPY_DOUBLE, n)
+    cdef double* g = dp(grad)
     for k in range(n):
         acc = 0.0
         for i in range(n):
             for r in range(6):
-                acc += W[r, i] * H[r + 6 * (i + n * k)]
+                acc += W[r * n + i] * H[r + 6 * (i + n * k)]
         g[k] = -value * acc
     return value, grad
 
 
-def potential(const double[:, :, ::1] poses, const long[::1] joints, const double[:, ::1] local,
-              const double[:, :] J, const double[:, ::1] support, Py_ssize_t count,
-              double weight):
-    cdef Py_ssize_t n = J.shape[1], a, i, c, j
+def potential(poses_, joints_, local_, J_, support_, Py_ssize_t count, double weight):
+    cdef F3 poses = f3(poses_)
+    cdef I1 joints = i1(joints_)
+    cdef F2 local = f2(local_), J = f2(J_), support = f2(support_)
+    cdef Py_ssize_t n = J.n1, a, i, c, j, p
     cdef double P[2][3]
     cdef double rx, ry, rz, r2, scale, value = 0.0
     grad = np.zeros(n)
-    cdef double[::1] g = grad
+    cdef double* g = dp(grad)
     for a in range(count):
         for i in range(2):  # the arm's point, then the payload's centre
-            j = joints[a + i * count]
+            p = a + i * count
+            j = ix(joints, p)
             for c in range(3):
-                P[i][c] = (poses[j, c, 0] * local[a + i * count, 0]
-                           + poses[j, c, 1] * local[a + i * count, 1]
-                           + poses[j, c, 2] * local[a + i * count, 2] + poses[j, c, 3])
+                P[i][c] = (at3(poses, j, c, 0) * at2(local, p, 0)
+                           + at3(poses, j, c, 1) * at2(local, p, 1)
+                           + at3(poses, j, c, 2) * at2(local, p, 2) + at3(poses, j, c, 3))
         rx, ry, rz = P[0][0] - P[1][0], P[0][1] - P[1][1], P[0][2] - P[1][2]
         r2 = rx * rx + ry * ry + rz * rz
         value += weight / r2
         scale = -2.0 * weight / (r2 * r2)
         for c in range(n):
             g[c] += scale * (
-                _row(J, support, joints[a], P[0][0], P[0][1], P[0][2], rx, ry, rz, c)
-                - _row(J, support, joints[a + count], P[1][0], P[1][1], P[1][2], rx, ry, rz, c))
+                _row(J, support, ix(joints, a), P[0][0], P[0][1], P[0][2], rx, ry, rz, c)
+                - _row(J, support, ix(joints, a + count), P[1][0], P[1][1], P[1][2], rx, ry, rz, c))
     return value, grad
 
 
-cdef inline double _moved(const double[:, :, :] R, const double[:, :] T, Py_ssize_t b,
-                          const double[:, :, ::1] R_ref, const double[:, ::1] T_ref,
-                          Py_ssize_t s, double extent) noexcept nogil:
+cdef inline double _moved(F3 R, F2 T, Py_ssize_t b, F3 R_ref, F2 T_ref, Py_ssize_t s,
+                          double extent) noexcept nogil:
     """|t - t_ref| + extent |R - R_ref|_F / sqrt 2: body b now against reference s."""
     cdef Py_ssize_t i, j
     cdef double d, dt = 0.0, dr = 0.0
     for i in range(3):
-        d = T[b, i] - T_ref[s, i]
+        d = at2(T, b, i) - at2(T_ref, s, i)
         dt += d * d
         for j in range(3):
-            d = R[b, i, j] - R_ref[s, i, j]
+            d = at3(R, b, i, j) - at3(R_ref, s, i, j)
             dr += d * d
     return sqrt(dt) + extent * sqrt(dr) / 1.4142135623730951
 
 
-def displacement(const double[:, :, :] rotations, const double[:, :] translations,
-                 const long[::1] body, const long[::1] group, const double[:, :, ::1] rotation_ref,
-                 const double[:, ::1] translation_ref, const double[::1] extent,
-                 Py_ssize_t groups):
-    cdef Py_ssize_t sides = body.shape[0], s
+def displacement(rotations, translations, body_, group_, rotation_ref, translation_ref,
+                 extent_, Py_ssize_t groups):
+    cdef F3 R = f3(rotations), R_ref = f3(rotation_ref)
+    cdef F2 T = f2(translations), T_ref = f2(translation_ref)
+    cdef I1 body = i1(body_), group = i1(group_)
+    cdef F1 extent = f1(extent_)
+    cdef Py_ssize_t s
     out = np.zeros(groups)
-    cdef double[::1] delta = out
-    for s in range(sides):
-        delta[group[s]] += _moved(rotations, translations, body[s], rotation_ref,
-                                  translation_ref, s, extent[s])
+    cdef double* delta = dp(out)
+    for s in range(body.n):
+        delta[ix(group, s)] += _moved(R, T, ix(body, s), R_ref, T_ref, s, at1(extent, s))
     return out
 
 
-cpdef group_minima(const long[::1] group, const double[::1] values, Py_ssize_t groups):
-    cdef Py_ssize_t k = group.shape[0], i
-    d_min_out = np.full(groups, np.inf)
-    cdef double[::1] d_min = d_min_out
-    for i in range(k):
-        if values[i] < d_min[group[i]]:
-            d_min[group[i]] = values[i]
-    return d_min_out
+def group_minima(group_, values_, Py_ssize_t groups):
+    d_min = _new(cnp.NPY_DOUBLE, groups)
+    _group_minima(i1(group_), f1(values_), dp(d_min), groups)
+    return d_min
 
 
-def finite(const double[:] c, const double[:, :] G, const double[:] h):
+cdef void _group_minima(I1 group, F1 values, double* d_min, Py_ssize_t groups) noexcept nogil:
+    cdef Py_ssize_t i
+    for i in range(groups):
+        d_min[i] = INFINITY
+    for i in range(group.n):
+        if at1(values, i) < d_min[ix(group, i)]:
+            d_min[ix(group, i)] = at1(values, i)
+
+
+def finite(c_, G_, h_):
+    cdef F1 c = f1(c_), h = f1(h_)
+    cdef F2 G = f2(G_)
     cdef Py_ssize_t i, j
-    for i in range(c.shape[0]):
-        if not (c[i] - c[i] == 0.0):
+    for i in range(c.n):
+        if not (at1(c, i) - at1(c, i) == 0.0):
             return False
-    for i in range(G.shape[0]):
-        if not (h[i] - h[i] == 0.0):
+    for i in range(G.n0):
+        if not (at1(h, i) - at1(h, i) == 0.0):
             return False
-        for j in range(G.shape[1]):
-            if not (G[i, j] - G[i, j] == 0.0):
+        for j in range(G.n1):
+            if not (at2(G, i, j) - at2(G, i, j) == 0.0):
                 return False
     return True
 
 
-def distance_rows(const long[::1] group, const long[::1] rank, const double[::1] distance,
-                  const double[:, ::1] rows, long pairs, double safety, double gain, double dt):
-    cdef Py_ssize_t k = group.shape[0], n = rows.shape[1], i, j, c
+def distance_rows(group_, rank_, distance_, rows_, int64_t pairs, double safety, double gain,
+                  double dt):
+    cdef I1 group = i1(group_), rank = i1(rank_)
+    cdef F1 distance = f1(distance_)
+    cdef F2 rows = f2(rows_)
+    cdef Py_ssize_t k = group.n, n = rows.n1, i, j, c
     cdef double scale = -gain / dt
-    local_out, order_out = np.empty(k, dtype=np.int64), np.empty(k, dtype=np.int64)
-    cdef long[::1] local = local_out, order = order_out
-    G_out, h_out, value_out = np.empty((k, n)), np.empty(k), np.empty(k)
-    cdef double[:, ::1] G = G_out
-    cdef double[::1] h = h_out, value = value_out
+    local_, order_ = _new(cnp.NPY_INT64, k), _new(cnp.NPY_INT64, k)
+    G_, h_, value_ = _new(cnp.NPY_DOUBLE, k, n), _new(cnp.NPY_DOUBLE, k), _new(cnp.NPY_DOUBLE, k)
+    cdef int64_t* local = lp(local_)
+    cdef int64_t* order = lp(order_)
+    cdef double* G = dp(G_)
+    cdef double* h = dp(h_)
+    cdef double* value = dp(value_)
+    for i in range(k):
+        local[i] = ix(group, i) + pairs * (ix(rank, i) - 1)
     for i in range(k):  # insertion sort by local id, stable (the contacts are few)
         j = i
-        while j > 0 and group[order[j - 1]] + pairs * (rank[order[j - 1]] - 1) > \
-                group[i] + pairs * (rank[i] - 1):
+        while j > 0 and local[order[j - 1]] > local[i]:
             order[j] = order[j - 1]
             j -= 1
         order[j] = i
     for i in range(k):
         j = order[i]
-        local[i] = group[j] + pairs * (rank[j] - 1)
-        value[i] = safety - distance[j]
+        value[i] = safety - at1(distance, j)
         h[i] = scale * value[i]
         for c in range(n):
-            G[i, c] = -rows[j, c]
-    return local_out, G_out, h_out, value_out
+            G[i * n + c] = -at2(rows, j, c)
+    for i in range(k):
+        order[i] = local[order[i]]
+    return order_, G_, h_, value_
 
 
-def bounded(const double[:] x, double bound):
+def bounded(x_, double bound):
+    cdef F1 x = f1(x_)
     cdef Py_ssize_t i
-    for i in range(x.shape[0]):
-        if not (x[i] - x[i] == 0.0 and -bound <= x[i] <= bound):  # finite, within
+    for i in range(x.n):
+        if not (at1(x, i) - at1(x, i) == 0.0 and -bound <= at1(x, i) <= bound):  # finite, within
             return False
     return True
 
 
-def daqp_rows(const double[:, :] G, const double[:] h, const double[:, :] A, const double[:] b,
-              const long[:] ids, const long[::1] previous):
-    cdef Py_ssize_t k = h.shape[0], m = b.shape[0], n = A.shape[1], i, c, lo, hi, mid
-    if G.shape[0] != k or G.shape[1] != n or A.shape[0] != m or ids.shape[0] != k:
-        raise ValueError(f"daqp_rows: G {G.shape[0]}x{G.shape[1]}, h ({k},), A {m}x{n}, "
-                         f"ids ({ids.shape[0]},) do not fit")
-    rows_out, upper_out, lower_out = np.empty((k + m, n)), np.empty(k + m), np.empty(k + m)
-    sense_out = np.zeros(k + m, dtype=np.intc)
-    cdef double[:, ::1] rows = rows_out
-    cdef double[::1] upper = upper_out, lower = lower_out
-    cdef int[::1] sense = sense_out
+def daqp_rows(G_, h_, A_, b_, ids_, previous_):
+    cdef F2 G = f2(G_), A = f2(A_)
+    cdef F1 h = f1(h_), b = f1(b_)
+    cdef I1 ids = i1(ids_), previous = i1(previous_)
+    cdef Py_ssize_t k = h.n, m = b.n, n = A.n1, i, c, lo, hi, mid
+    if G.n0 != k or (k and G.n1 != n) or A.n0 != m or ids.n != k:
+        raise ValueError(f"daqp_rows: G {G.n0}x{G.n1}, h ({k},), A {m}x{n}, "
+                         f"ids ({ids.n},) do not fit")
+    rows_, upper_, lower_ = _new(cnp.NPY_DOUBLE, k + m, n), _new(cnp.NPY_DOUBLE, k + m), _new(cnp.NPY_DOUBLE, k + m)
+    sense_ = np.zeros(k + m, dtype=np.intc)
+    cdef double* rows = dp(rows_)
+    cdef double* upper = dp(upper_)
+    cdef double* lower = dp(lower_)
+    cdef int[::1] sense = sense_
     for i in range(k):
         for c in range(n):
-            rows[i, c] = G[i, c]
-        upper[i], lower[i] = h[i], -1e30
-        lo, hi = 0, previous.shape[0]  # previous is sorted: binary search
+            rows[i * n + c] = at2(G, i, c)
+        upper[i], lower[i] = at1(h, i), -1e30
+        lo, hi = 0, previous.n  # previous is sorted: binary search
         while lo < hi:
             mid = (lo + hi) // 2
-            if previous[mid] < ids[i]:
+            if ix(previous, mid) < ix(ids, i):
                 lo = mid + 1
             else:
                 hi = mid
-        if lo < previous.shape[0] and previous[lo] == ids[i]:
+        if lo < previous.n and ix(previous, lo) == ix(ids, i):
             sense[i] = 1
     for i in range(m):
         for c in range(n):
-            rows[k + i, c] = A[i, c]
-        upper[k + i], lower[k + i], sense[k + i] = b[i], b[i], 5
-    return rows_out, upper_out, lower_out, sense_out
+            rows[(k + i) * n + c] = at2(A, i, c)
+        upper[k + i], lower[k + i], sense[k + i] = at1(b, i), at1(b, i), 5
+    return rows_, upper_, lower_, sense_
 
 
-cpdef pair_distances(const double[::1] d_min, const double[::1] lower,
-                     const double[::1] delta, has_pairs, const double[::1] reach):
-    cdef const unsigned char[::1] has = has_pairs.view(np.uint8)
-    cdef Py_ssize_t count = d_min.shape[0], g
-    distance_out, exact_out = np.empty(count), np.zeros(count, dtype=bool)
-    cdef double[::1] distance = distance_out
-    cdef unsigned char[::1] exact = exact_out.view(np.uint8)
+def pair_distances(d_min_, lower_, delta_, has_pairs, reach_):
+    cdef Py_ssize_t count = f1(d_min_).n
+    distance, exact = _new(cnp.NPY_DOUBLE, count), _new(cnp.NPY_BOOL, count)
+    _pair_distances(f1(d_min_).p, f1(lower_), f1(delta_), b1(has_pairs), f1(reach_),
+                    dp(distance), bp(exact), count)
+    return distance, exact
+
+
+cdef void _pair_distances(const double* d_min, F1 lower, F1 delta, B1 has, F1 reach,
+                          double* distance, unsigned char* exact, Py_ssize_t count) noexcept nogil:
+    cdef Py_ssize_t g
     for g in range(count):
-        if not has[g]:
-            distance[g] = reach[g]
+        exact[g] = 0
+        if not has.p[g * has.s]:
+            distance[g] = at1(reach, g)
         elif d_min[g] - d_min[g] == 0.0:  # finite: measured now
             distance[g], exact[g] = d_min[g], 1
         else:
-            distance[g] = lower[g] - delta[g]
-    return distance_out, exact_out
+            distance[g] = at1(lower, g) - at1(delta, g)
 
 
-cpdef contacts(const long[::1] group, const double[::1] values, const double[::1] d_min,
-               double detection, double band):
-    cdef Py_ssize_t count = group.shape[0], k = 0, i, j
-    chosen_out = np.empty(count, dtype=np.int64)
-    cdef long[::1] chosen = chosen_out
-    for i in range(count):
-        if values[i] < detection and values[i] <= d_min[group[i]] + band:
+def contacts(group_, values_, d_min_, double detection, double band):
+    cdef I1 group = i1(group_)
+    chosen, rank = _new(cnp.NPY_INT64, group.n), _new(cnp.NPY_INT64, group.n)
+    cdef Py_ssize_t k = _contacts(group, f1(values_), f1(d_min_).p, detection, band, lp(chosen),
+                                  lp(rank))
+    return chosen[:k], rank[:k]
+
+
+cdef Py_ssize_t _contacts(I1 group, F1 values, const double* d_min, double detection,
+                          double band, int64_t* chosen, int64_t* rank) noexcept nogil:
+    """The contacts (written to ``chosen``) and their ranks; returns their number."""
+    cdef Py_ssize_t k = 0, i, j
+    for i in range(group.n):
+        if at1(values, i) < detection and at1(values, i) <= d_min[ix(group, i)] + band:
             chosen[k] = i
+            rank[k] = 1
             k += 1
-    rank_out = np.ones(k, dtype=np.int64)
-    cdef long[::1] rank = rank_out
     for i in range(k):  # the entries are few (a tick's contacts)
         for j in range(i):
-            if group[chosen[j]] == group[chosen[i]]:
-                if values[chosen[j]] <= values[chosen[i]]:
+            if ix(group, chosen[j]) == ix(group, chosen[i]):
+                if at1(values, chosen[j]) <= at1(values, chosen[i]):
                     rank[i] += 1
                 else:
                     rank[j] += 1
-    return chosen_out[:k], rank_out
+    return k
 
 
-def summary(const long[::1] measured, const double[::1] values, const long[::1] pair_group,
-            const double[::1] lower, const double[::1] delta, has_pairs,
-            const double[::1] reach, double detection, double band):
-    cdef Py_ssize_t k = measured.shape[0], i
-    group_out = np.empty(k, dtype=np.int64)
-    cdef long[::1] group = group_out
+def summary(measured_, values_, pair_group_, lower_, delta_, has_pairs, reach_, double detection,
+            double band):
+    cdef I1 measured = i1(measured_), pair_group = i1(pair_group_)
+    cdef F1 values = f1(values_), lower = f1(lower_)
+    cdef Py_ssize_t k = measured.n, count = lower.n, i
+    group_, chosen_, rank_ = _new(cnp.NPY_INT64, k), _new(cnp.NPY_INT64, k), _new(cnp.NPY_INT64, k)
+    d_min_, distance_ = _new(cnp.NPY_DOUBLE, count), _new(cnp.NPY_DOUBLE, count)
+    exact_ = _new(cnp.NPY_BOOL, count)
+    cdef I1 group
+    group.p, group.n, group.s = lp(group_), k, 1
     for i in range(k):
-        group[i] = pair_group[measured[i]]
-    d_min = group_minima(group_out, values, lower.shape[0])
-    distance, exact = pair_distances(d_min, lower, delta, has_pairs, reach)
-    chosen, rank = contacts(group_out, values, d_min, detection, band)
-    return group_out, d_min, distance, exact, chosen, rank
+        group.p[i] = ix(pair_group, ix(measured, i))
+    _group_minima(group, values, dp(d_min_), count)
+    _pair_distances(dp(d_min_), lower, f1(delta_), b1(has_pairs), f1(reach_), dp(distance_),
+                    bp(exact_), count)
+    k = _contacts(group, values, dp(d_min_), detection, band, lp(chosen_), lp(rank_))
+    return group_, d_min_, distance_, exact_, chosen_[:k], rank_[:k]
 
 
-def body_poses(const double[:, :, :] joints, const long[::1] body_joint,
-               const double[:, :, ::1] local):
-    cdef Py_ssize_t count = body_joint.shape[0], b, r, c, k
-    cdef long j
+def body_poses(joints_, body_joint_, local_):
+    cdef F3 joints = f3(joints_), local = f3(local_)
+    cdef I1 body_joint = i1(body_joint_)
+    cdef Py_ssize_t count = body_joint.n, b, r, c, k
+    cdef int64_t j
     cdef double acc
-    out = np.empty((count, 4, 4))
-    cdef double[:, :, ::1] poses = out
+    out = _new(cnp.NPY_DOUBLE, count, 4, 4)
+    cdef double* poses = dp(out)
     for b in range(count):
-        j = body_joint[b]
+        j = ix(body_joint, b)
         for r in range(4):
             for c in range(4):
                 acc = 0.0
                 for k in range(4):
-                    acc = acc + joints[j, r, k] * local[b, k, c]
-                poses[b, r, c] = acc
+                    acc = acc + at3(joints, j, r, k) * at3(local, b, k, c)
+                poses[16 * b + 4 * r + c] = acc
     return out
 
 
@@ -414,111 +583,116 @@ def pose_fault(const double[:, :] pose, double reach, double orthonormal):
     return 3 if det < 0.0 else 0
 
 
-def misses(const double[:, :] G, const double[:] h, const double[:, :] A, const double[:] b,
-           const double[:] x, double tolerance, double max_speed):
-    cdef Py_ssize_t n = x.shape[0], i, c
-    cdef double acc, bound
+def misses(G_, h_, A_, b_, x_, double tolerance, double max_speed):
+    cdef F2 G = f2(G_), A = f2(A_)
+    cdef F1 h = f1(h_), b = f1(b_), x = f1(x_)
+    cdef Py_ssize_t n = x.n, i, c
+    cdef double acc, bound, v
     for c in range(n):
-        if not (x[c] == x[c]) or x[c] > max_speed or x[c] < -max_speed:  # NaN or too fast
+        v = at1(x, c)
+        if not (v == v) or v > max_speed or v < -max_speed:  # NaN or too fast
             return True
-    for i in range(G.shape[0]):
-        acc = -h[i]
+    for i in range(G.n0):
+        acc = -at1(h, i)
         for c in range(n):
-            acc += G[i, c] * x[c]
-        bound = tolerance * (1.0 + (h[i] if h[i] >= 0.0 else -h[i]))
+            acc += at2(G, i, c) * at1(x, c)
+        bound = tolerance * (1.0 + (at1(h, i) if at1(h, i) >= 0.0 else -at1(h, i)))
         if not acc <= bound:
             return True
-    for i in range(A.shape[0]):
-        acc = -b[i]
+    for i in range(A.n0):
+        acc = -at1(b, i)
         for c in range(n):
-            acc += A[i, c] * x[c]
-        bound = tolerance * (1.0 + (b[i] if b[i] >= 0.0 else -b[i]))
+            acc += at2(A, i, c) * at1(x, c)
+        bound = tolerance * (1.0 + (at1(b, i) if at1(b, i) >= 0.0 else -at1(b, i)))
         if not (acc <= bound and -acc <= bound):
             return True
     return False
 
 
 cdef class Records:
-    cdef const long[::1] body
-    cdef const long[::1] group
-    cdef const unsigned char[::1] is_self
-    cdef const double[::1] extent
-    cdef double[::1] last
-    cdef double[::1] delta
-    cdef double[::1] upper
-    cdef double[:, :, ::1] rotation_ref
-    cdef double[:, ::1] translation_ref
+    cdef object _keep  # the arrays below point into
+    cdef I1 body, group
+    cdef B1 is_self
+    cdef F1 extent, last, delta, upper
+    cdef F3 rotation_ref
+    cdef F2 translation_ref
 
     def __init__(self, body, is_self, group, extent, Py_ssize_t groups):
         count = body.shape[0]
-        self.body, self.group = body, group
-        self.is_self, self.extent = is_self.view(np.uint8), extent
-        self.last = np.full(count, NAN)
-        self.delta = np.zeros(count)
-        self.upper = np.zeros(groups)
-        self.rotation_ref = np.zeros((count, 3, 3))
-        self.translation_ref = np.zeros((count, 3))
+        arrays = (np.ascontiguousarray(body, dtype=np.int64), np.ascontiguousarray(is_self, dtype=bool),
+                  np.ascontiguousarray(group, dtype=np.int64), np.ascontiguousarray(extent, dtype=float),
+                  np.full(count, NAN), np.zeros(count), np.zeros(groups), np.zeros((count, 3, 3)),
+                  np.zeros((count, 3)))
+        self._keep = arrays
+        self.body, self.is_self, self.group = i1(arrays[0]), b1(arrays[1]), i1(arrays[2])
+        self.extent, self.last, self.delta = f1(arrays[3]), f1(arrays[4]), f1(arrays[5])
+        self.upper, self.rotation_ref, self.translation_ref = f1(arrays[6]), f3(arrays[7]), f2(arrays[8])
 
-    def skip(self, const long[::1] candidates, const double[:, :, :] rotations,
-             const double[:, :] translations, double band):
-        cdef const unsigned char[::1] is_self = self.is_self
-        cdef const long[::1] body = self.body, group = self.group
-        cdef double[::1] last = self.last, delta = self.delta, upper = self.upper
-        cdef double[:, :, ::1] R = self.rotation_ref
-        cdef double[:, ::1] T = self.translation_ref
-        cdef Py_ssize_t count = candidates.shape[0], k, c, i, n = 0
-        kept_out = np.empty(count, dtype=np.int64)
-        cdef long[::1] kept = kept_out
-        for i in range(upper.shape[0]):
+    def skip(self, candidates_, rotations, translations, double band):
+        cdef I1 candidates = i1(candidates_)
+        cdef F3 R = f3(rotations)
+        cdef F2 T = f2(translations)
+        cdef double* last = self.last.p
+        cdef double* delta = self.delta.p
+        cdef double* upper = self.upper.p
+        cdef Py_ssize_t count = candidates.n, k, i, n = 0
+        cdef int64_t c, g
+        kept_ = _new(cnp.NPY_INT64, count)
+        cdef int64_t* kept = lp(kept_)
+        for i in range(self.upper.n):
             upper[i] = INFINITY
         for k in range(count):  # the pairs with a record: displacement, upper bounds
-            c = candidates[k]
-            if is_self[c] or last[c] != last[c]:
+            c = ix(candidates, k)
+            if self.is_self.p[c] or last[c] != last[c]:
                 continue
-            delta[c] = _moved(rotations, translations, body[c], R, T, c, self.extent[body[c]])
-            if last[c] + delta[c] < upper[group[c]]:
-                upper[group[c]] = last[c] + delta[c]
+            delta[c] = _moved(R, T, ix(self.body, c), self.rotation_ref, self.translation_ref, c,
+                              at1(self.extent, ix(self.body, c)))
+            g = ix(self.group, c)
+            if last[c] + delta[c] < upper[g]:
+                upper[g] = last[c] + delta[c]
         for k in range(count):
-            c = candidates[k]
-            if is_self[c] or last[c] != last[c] or last[c] - delta[c] <= upper[group[c]] + band:
+            c = ix(candidates, k)
+            if self.is_self.p[c] or last[c] != last[c] \
+                    or last[c] - delta[c] <= upper[ix(self.group, c)] + band:
                 kept[n] = c
                 n += 1
-        return kept_out[:n]
+        return kept_[:n]
 
-    def record(self, const long[::1] measured, const double[::1] values,
-               const double[:, :, :] rotations, const double[:, :] translations):
-        cdef Py_ssize_t k, c, b, i, j
-        for k in range(measured.shape[0]):
-            c = measured[k]
-            b = self.body[c]
-            self.last[c] = values[k]
+    def record(self, measured_, values_, rotations, translations):
+        cdef I1 measured = i1(measured_)
+        cdef F1 values = f1(values_)
+        cdef F3 R = f3(rotations)
+        cdef F2 T = f2(translations)
+        cdef Py_ssize_t k, i, j
+        cdef int64_t c, b
+        for k in range(measured.n):
+            c = ix(measured, k)
+            b = ix(self.body, c)
+            self.last.p[c] = at1(values, k)
             for i in range(3):
-                self.translation_ref[c, i] = translations[b, i]
+                self.translation_ref.p[3 * c + i] = at2(T, b, i)
                 for j in range(3):
-                    self.rotation_ref[c, i, j] = rotations[b, i, j]
+                    self.rotation_ref.p[9 * c + 3 * i + j] = at3(R, b, i, j)
 
 
-def due(delta, near, lower, has_pairs, double margin, double detection):
-    return _due(delta, near.view(np.uint8), lower, has_pairs.view(np.uint8), margin, detection)
-
-
-cdef _due(const double[::1] delta, const unsigned char[::1] near, const double[::1] lower,
-          const unsigned char[::1] has_pairs, double margin, double detection):
-    cdef Py_ssize_t count = delta.shape[0], g, n = 0
+def due(delta_, near_, lower_, has_pairs, double margin, double detection):
+    cdef F1 delta = f1(delta_), lower = f1(lower_)
+    cdef B1 near = b1(near_), has = b1(has_pairs)
+    cdef Py_ssize_t count = delta.n, g, n = 0
     cdef double d
     cdef bint stale
-    out = np.empty(count, dtype=np.int64)
-    cdef long[::1] chosen = out
+    out = _new(cnp.NPY_INT64, count)
+    cdef int64_t* chosen = lp(out)
     for g in range(count):
-        if not has_pairs[g]:
+        if not has.p[g * has.s]:
             continue
-        d = delta[g]
+        d = at1(delta, g)
         if d != d:  # never looked at
             stale = True
-        elif near[g]:
+        elif near.p[g * near.s]:
             stale = d > 0.5 * margin
         else:
-            stale = lower[g] - d <= detection
+            stale = at1(lower, g) - d <= detection
         if stale:
             chosen[n] = g
             n += 1
