@@ -328,3 +328,48 @@ def test_distance_rows_as_the_reference(seed, k):
     want = reference.distance_rows(group, rank, distance, rows, 6, 0.02, 0.5, 1e-3)
     assert all(np.array_equal(a, b) for a, b in zip(got, want, strict=True))
     assert np.array_equal(got[0], np.sort(group + 6 * (rank - 1)))
+
+
+@settings(max_examples=50, deadline=None)
+@given(seeds, st.integers(0, 12), st.floats(-1.0, 1.0))
+def test_above_and_residual_norm_as_the_reference(seed, k, threshold):
+    rng = np.random.default_rng(seed)
+    x = rng.uniform(-1.0, 1.0, size=k)
+    assert np.array_equal(native.above(x, threshold), reference.above(x, threshold))
+    assert np.array_equal(native.above(x, threshold), np.flatnonzero(x > threshold))
+    A, y, b = rng.normal(size=(k, 5)), rng.normal(size=5), rng.normal(size=k)
+    norm = native.residual_norm(A, y, b)
+    assert norm == pytest.approx(reference.residual_norm(A, y, b), rel=1e-12, abs=1e-15)
+    assert norm == pytest.approx(float(np.linalg.norm(A @ y - b)), rel=1e-12, abs=1e-15)
+
+
+@settings(max_examples=50, deadline=None)
+@given(seeds)
+def test_frame_jacobian_as_the_reference(seed):
+    rng = np.random.default_rng(seed)
+    J, support = spatial(rng)
+    point = rng.normal(size=3)
+    got = native.frame_jacobian(J, support[5], point)
+    assert np.allclose(got, reference.frame_jacobian(J, support[5], point), rtol=0, atol=1e-14)
+    rows = native.point_rows(J, support, np.full(3, 5), np.tile(point, (3, 1)), np.eye(3))
+    assert np.allclose(got[:3], rows, rtol=0, atol=1e-14)  # the point's rows, along the axes
+
+
+@settings(max_examples=50, deadline=None)
+@given(seeds, st.lists(st.integers(0, 5), max_size=4))
+def test_stack_rows_as_the_reference(seed, sizes):
+    rng = np.random.default_rng(seed)
+    from dampath.limits import Rows
+
+    parts = [
+        Rows.position(
+            [f"r{i}" for i in range(k)], rng.normal(size=k), rng.normal(size=(k, 8)), 0.5, 1e-3
+        )
+        for k in sizes
+    ]
+    shifts = [int(s) for s in rng.integers(0, 100, size=len(sizes))]
+    if parts and sum(sizes):
+        got, want = native.stack_rows(parts, shifts), reference.stack_rows(parts, shifts)
+        assert all(
+            a.dtype == b.dtype and np.array_equal(a, b) for a, b in zip(got, want, strict=True)
+        )

@@ -47,6 +47,10 @@ def test_point_jacobian_of_the_tool_point_is_pinocchio_frame_jacobian(kaerot, rn
         jac = state.point_jacobians(np.array([joint]), tool[:3, 3][None])[0]
         frame = state.frame_jacobian("tool")
         assert np.allclose(jac, frame[:3], atol=1e-12)
+        pinocchio = pin.getFrameJacobian(
+            kaerot.model, state.data, kaerot.tool_frame_id, pin.LOCAL_WORLD_ALIGNED
+        )
+        assert np.allclose(frame, pinocchio, atol=1e-12)
         assert np.allclose(tool, kaerot.fk(state.q), atol=1e-12)
 
 
@@ -82,6 +86,12 @@ def test_joint_jacobians_follow_the_supports_of_a_branched_robot(rng):
         for j in range(1, hand.model.njoints):
             reference = pin.getJointJacobian(hand.model, data, j, pin.WORLD)
             assert np.allclose(state.joint_jacobian(j), reference, atol=1e-12)
+        pin.forwardKinematics(hand.model, data, q)
+        pin.updateFramePlacements(hand.model, data)
+        for f in range(1, hand.model.nframes):  # each branch's frames move with it alone
+            reference = pin.getFrameJacobian(hand.model, data, f, pin.LOCAL_WORLD_ALIGNED)
+            name = hand.model.frames[f].name
+            assert np.allclose(state.frame_jacobian(name), reference, atol=1e-12), name
     left, right = hand.model.getJointId("left1"), hand.model.getJointId("right0")
     assert state.support[left, hand.model.joints[right].idx_v] == 0.0
 

@@ -95,15 +95,9 @@ class Rows:
         if len(kept) == 1:
             p, first = kept[0]
             return Rows(p.ids + first, p.names, p.G, p.h, p.value, p.gain, p.family)
-        return Rows(
-            np.concatenate([p.ids + first for p, first in kept]),
-            sum((p.names for p, _ in kept), ()),
-            np.concatenate([p.G for p, _ in kept]),  # (k_i, n) each
-            np.concatenate([p.h for p, _ in kept]),
-            np.concatenate([p.value for p, _ in kept]),
-            np.concatenate([p.gain for p, _ in kept]),
-            sum((p.family for p, _ in kept), ()),
-        )
+        ids, G, h, value, gain = kernels.stack_rows([p for p, _ in kept], [f for _, f in kept])
+        names = sum((p.names for p, _ in kept), ())
+        return Rows(ids, names, G, h, value, gain, sum((p.family for p, _ in kept), ()))
 
     def index(self, name: str) -> int:
         """Position of the row called ``name``, or InputError."""
@@ -208,7 +202,7 @@ class DistanceLimits:
             raise InputError("DistanceLimits needs a state with a distance engine")
         if not report.contact_pair.size:
             return Rows.empty(state.robot.n)
-        local, G, h, value = kernels.distance_rows(
+        local, G, h, value, gains = kernels.distance_rows(
             report.contact_group,
             report.contact_rank,
             report.contact_distance,
@@ -219,7 +213,7 @@ class DistanceLimits:
             dt,
         )
         names, family = self._labels(local)
-        return Rows(local, names, G, h, value, np.full(value.size, self.gain), family)
+        return Rows(local, names, G, h, value, gains, family)
 
     def _labels(self, local: np.ndarray) -> tuple[tuple[str, ...], tuple[str, ...]]:
         """The names and families of the rows of local ids ``local`` (sorted); those of the

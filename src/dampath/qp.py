@@ -153,7 +153,7 @@ class VelocityIK(IKSolver):
         k = qp.h.size
         lam = info["lam"]
         z = lam[:k]
-        return x, z, lam[k:], np.flatnonzero(z > self.config.solver.active_tolerance)
+        return x, z, lam[k:], kernels.above(z, self.config.solver.active_tolerance)
 
     def _qpsolvers(self, qp: QP) -> Found | None:
         """Any other backend through qpsolvers."""

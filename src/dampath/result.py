@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import enum
-import math
 from dataclasses import dataclass, field
 from typing import TypeVar
 
 import numpy as np
 
+from dampath import kernels
 from dampath.problem import TickProblem
 
 R = TypeVar("R", bound="StepResult")
@@ -69,14 +69,13 @@ def result_of(
     ``problem`` solved by ``qdot`` with active rows ``rows`` (indices into
     ``problem.rows``) and the duals of all rows."""
     names = problem.rows.names
-    residual = problem.J @ qdot - problem.b
     return kind(
         qdot=qdot,
         active=problem.rows.ids[rows],
         active_names=tuple([names[k] for k in rows.tolist()]),
         multipliers=duals[rows],
         status=status,
-        task_residual=math.sqrt(float(residual @ residual)),
+        task_residual=kernels.residual_norm(problem.J, qdot, problem.b),
         problem=problem,
         duals=duals,
         task_duals=task_duals,

@@ -89,11 +89,12 @@ class TickState:
         return self.poses[joint] @ placement
 
     def frame_jacobian(self, frame: str) -> np.ndarray:
-        """6 x n Jacobian of ``frame``, world-aligned at its origin, rows [linear; angular]."""
-        jac = pin.getFrameJacobian(
-            self.model, self.data, self.frame_id(frame), pin.LOCAL_WORLD_ALIGNED
-        )
-        return jac.reshape(6, self.robot.n)  # a one-dof model's comes as (6,)
+        """6 x n Jacobian of ``frame``, world-aligned at its origin, rows [linear; angular]
+        (Pinocchio's ``LOCAL_WORLD_ALIGNED``): from the spatial Jacobian, ``v_p = v_O +
+        omega x p`` at the frame's origin p."""
+        _, joint, placement = self._frame(frame)
+        origin = self.poses[joint] @ placement[:, 3]
+        return kernels.frame_jacobian(self.J, self.support[joint], origin[:3])
 
     def joint_jacobian(self, joint: int) -> np.ndarray:
         """6 x n spatial (world-frame) Jacobian of joint ``joint``: ``[v_O; omega]``, v_O the

@@ -39,12 +39,17 @@ summary = implementation.summary
 body_poses = implementation.body_poses
 finite = implementation.finite
 bounded = implementation.bounded
+above = implementation.above
+residual_norm = implementation.residual_norm
+frame_jacobian = implementation.frame_jacobian
+stack_rows = implementation.stack_rows
 distance_rows = implementation.distance_rows
 daqp_rows = implementation.daqp_rows
 
 __all__ = [
     "NATIVE",
     "Records",
+    "above",
     "body_poses",
     "bounded",
     "daqp_rows",
@@ -52,6 +57,7 @@ __all__ = [
     "distance_rows",
     "due",
     "finite",
+    "frame_jacobian",
     "group_minima",
     "look",
     "manipulability",
@@ -61,6 +67,8 @@ __all__ = [
     "pose_fault",
     "potential",
     "reference",
+    "residual_norm",
     "settle",
+    "stack_rows",
     "summary",
 ]

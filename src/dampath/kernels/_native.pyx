@@ -321,6 +321,8 @@ def distance_rows(group_, rank_, distance_, rows_, int64_t pairs, double safety,
     cdef double scale = -gain / dt
     local_, order_ = _new(cnp.NPY_INT64, k), _new(cnp.NPY_INT64, k)
     G_, h_, value_ = _new(cnp.NPY_DOUBLE, k, n), _new(cnp.NPY_DOUBLE, k), _new(cnp.NPY_DOUBLE, k)
+    gains_ = _new(cnp.NPY_DOUBLE, k)
+    cdef double* gains = dp(gains_)
     cdef int64_t* local = lp(local_)
     cdef int64_t* order = lp(order_)
     cdef double* G = dp(G_)
@@ -338,11 +340,87 @@ def distance_rows(group_, rank_, distance_, rows_, int64_t pairs, double safety,
         j = order[i]
         value[i] = safety - at1(distance, j)
         h[i] = scale * value[i]
+        gains[i] = gain
         for c in range(n):
             G[i * n + c] = -at2(rows, j, c)
     for i in range(k):
         order[i] = local[order[i]]
-    return order_, G_, h_, value_
+    return order_, G_, h_, value_, gains_
+
+
+def above(x_, double threshold):
+    cdef F1 x = f1(x_)
+    cdef Py_ssize_t i, n = 0
+    out = _new(cnp.NPY_INT64, x.n)
+    cdef int64_t* found = lp(out)
+    for i in range(x.n):
+        if at1(x, i) > threshold:
+            found[n] = i
+            n += 1
+    return out[:n]
+
+
+def residual_norm(A_, x_, b_):
+    cdef F2 A = f2(A_)
+    cdef F1 x = f1(x_), b = f1(b_)
+    cdef Py_ssize_t i, c
+    cdef double acc, total = 0.0
+    _need(A.n0 == b.n and A.n1 == x.n, "residual_norm: A, x and b do not fit")
+    for i in range(A.n0):
+        acc = -at1(b, i)
+        for c in range(A.n1):
+            acc += at2(A, i, c) * at1(x, c)
+        total += acc * acc
+    return sqrt(total)
+
+
+def frame_jacobian(J_, support_, point_):
+    cdef F2 J = f2(J_)
+    cdef F1 support = f1(support_), point = f1(point_)
+    cdef Py_ssize_t n = J.n1, c
+    cdef double px = at1(point, 0), py = at1(point, 1), pz = at1(point, 2), wx, wy, wz, m
+    out = _new(cnp.NPY_DOUBLE, 6, n)
+    cdef double* jac = dp(out)
+    for c in range(n):
+        m = at1(support, c)
+        wx, wy, wz = at2(J, 3, c) * m, at2(J, 4, c) * m, at2(J, 5, c) * m
+        jac[c] = at2(J, 0, c) * m + (wy * pz - wz * py)
+        jac[n + c] = at2(J, 1, c) * m + (wz * px - wx * pz)
+        jac[2 * n + c] = at2(J, 2, c) * m + (wx * py - wy * px)
+        jac[3 * n + c], jac[4 * n + c], jac[5 * n + c] = wx, wy, wz
+    return out
+
+
+def stack_rows(list parts, list shifts):
+    cdef Py_ssize_t total = 0, n = 0, offset = 0, i, c, r, k
+    cdef int64_t shift
+    cdef I1 ids
+    cdef F2 G
+    cdef F1 h, value, gain
+    for p in parts:
+        total += f1(p.h).n
+        n = f2(p.G).n1
+    ids_, G_ = _new(cnp.NPY_INT64, total), _new(cnp.NPY_DOUBLE, total, n)
+    h_, value_, gain_ = _new(cnp.NPY_DOUBLE, total), _new(cnp.NPY_DOUBLE, total), _new(cnp.NPY_DOUBLE, total)
+    cdef int64_t* ids_out = lp(ids_)
+    cdef double* G_out = dp(G_)
+    cdef double* h_out = dp(h_)
+    cdef double* value_out = dp(value_)
+    cdef double* gain_out = dp(gain_)
+    for i in range(len(parts)):
+        p, shift = parts[i], shifts[i]
+        ids, G, h, value, gain = i1(p.ids), f2(p.G), f1(p.h), f1(p.value), f1(p.gain)
+        k = h.n
+        _need(ids.n == k and G.n0 == k and G.n1 == n and value.n == k and gain.n == k,
+              "stack_rows: a block's ids, G, h, value and gain do not fit")
+        for r in range(k):
+            ids_out[offset + r] = ix(ids, r) + shift
+            h_out[offset + r], value_out[offset + r] = at1(h, r), at1(value, r)
+            gain_out[offset + r] = at1(gain, r)
+            for c in range(n):
+                G_out[(offset + r) * n + c] = at2(G, r, c)
+        offset += k
+    return ids_, G_, h_, value_, gain_
 
 
 def bounded(x_, double bound):

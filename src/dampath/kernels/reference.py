@@ -126,15 +126,48 @@ def distance_rows(
     safety: float,
     gain: float,
     dt: float,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, ...]:
     """The velocity dampers of k contacts (monitored pair ``group``, ``rank`` in it, at
     ``distance`` with dd/dq ``rows`` (k, n)) in the order of their local ids ``group +
-    pairs (rank - 1)`` (stable): the ids, G = -dd/dq, h = -gain R / dt and R = safety -
-    distance (m)."""
+    pairs (rank - 1)`` (stable): the ids, G = -dd/dq, h = -gain R / dt, R = safety -
+    distance (m) and the gains."""
     local = group + pairs * (rank - 1)
     order = np.argsort(local, kind="stable")
     value = safety - distance[order]
-    return local[order], -rows[order], (-gain / dt) * value, value
+    return local[order], -rows[order], (-gain / dt) * value, value, np.full(value.size, gain)
+
+
+def above(x: np.ndarray, threshold: float) -> np.ndarray:
+    """The indices (increasing) of the entries of ``x`` (1-D) greater than ``threshold``."""
+    return np.flatnonzero(x > threshold)
+
+
+def residual_norm(A: np.ndarray, x: np.ndarray, b: np.ndarray) -> float:
+    """``|A x - b|`` (2-norm) for A (m, n), x (n,), b (m,)."""
+    residual = A @ x - b
+    return float(np.sqrt(residual @ residual))
+
+
+def frame_jacobian(J: np.ndarray, support: np.ndarray, point: np.ndarray) -> np.ndarray:
+    """The 6 x n Jacobian, world-aligned at ``point`` (3,; world, m), rows [linear;
+    angular], of a frame on the body that the dofs ``support`` (n,; 1 or 0) move, from the
+    spatial Jacobian ``J`` (6, n): ``v_p = v_O + omega x p``."""
+    angular = J[3:] * support
+    linear = J[:3] * support + np.cross(angular.T, point).T
+    return np.vstack([linear, angular])
+
+
+def stack_rows(parts: list, shifts: list) -> tuple[np.ndarray, ...]:
+    """Of row blocks ``parts`` (objects with ``ids`` (k_i,), ``G`` (k_i, n), ``h``, ``value``
+    and ``gain`` (k_i,)): their ids, each block's shifted by its ``shifts`` entry, G, h,
+    value and gain, stacked in order."""
+    return (
+        np.concatenate([p.ids + shift for p, shift in zip(parts, shifts, strict=True)]),
+        np.concatenate([p.G for p in parts]),
+        np.concatenate([p.h for p in parts]),
+        np.concatenate([p.value for p in parts]),
+        np.concatenate([p.gain for p in parts]),
+    )
 
 
 def bounded(x: np.ndarray, bound: float) -> bool:
