@@ -373,3 +373,29 @@ def test_stack_rows_as_the_reference(seed, sizes):
         assert all(
             a.dtype == b.dtype and np.array_equal(a, b) for a, b in zip(got, want, strict=True)
         )
+
+
+@settings(max_examples=50, deadline=None)
+@given(seeds, st.integers(1, 10))
+def test_pairs_of_and_looked_as_the_reference(seed, groups):
+    """The collision pairs of random groups, and a look recorded at random pairs (some of two
+    bodies): native and reference write the same poses, bounds and flags."""
+    rng = np.random.default_rng(seed)
+    sizes = rng.integers(0, 4, size=groups)
+    stops = np.cumsum(sizes).astype(np.int64)
+    starts = (stops - sizes).astype(np.int64)
+    chosen = np.sort(rng.choice(groups, size=rng.integers(0, groups + 1), replace=False))
+    got = native.pairs_of(starts, stops, chosen)
+    assert np.array_equal(got, reference.pairs_of(starts, stops, chosen))
+    assert got.tolist() == [c for g in chosen.tolist() for c in range(starts[g], stops[g])]
+    second = np.where(rng.random(groups) < 0.3, groups + np.arange(groups), -1)
+    side_body = rng.integers(0, 5, size=2 * groups)
+    R, t = rotations(rng, 5), rng.normal(size=(5, 3))
+    lower, near = rng.normal(size=chosen.size), rng.random(chosen.size) < 0.5
+    written = []
+    for kernel in (native.looked, reference.looked):
+        refs = (np.zeros((2 * groups, 3, 3)), np.zeros((2 * groups, 3)))
+        flags = (np.zeros(groups), np.zeros(groups, dtype=bool))
+        kernel(chosen, lower, near, second, side_body, R, t, *refs, *flags)
+        written.append((*refs, *flags))
+    assert all(np.array_equal(a, b) for a, b in zip(*written, strict=True))

@@ -83,9 +83,17 @@ class Coherence:
         near: np.ndarray | bool,
     ) -> None:
         """Record a look at ``pairs`` (indices), the bodies at the given poses."""
-        second = self.second[pairs]
-        sides = np.concatenate([pairs, second[second >= 0]])
-        self.rotation[sides] = rotations[self.side_body[sides]]
-        self.translation[sides] = translations[self.side_body[sides]]
-        self.lower[pairs] = lower
-        self.near[pairs] = near
+        near_flags = np.full(pairs.size, near) if isinstance(near, bool) else near
+        kernels.looked(
+            pairs,
+            np.asarray(lower, dtype=float),
+            near_flags,
+            self.second,
+            self.side_body,
+            rotations,
+            translations,
+            self.rotation,
+            self.translation,
+            self.lower,
+            self.near,
+        )

@@ -202,7 +202,7 @@ class DistanceEngine:
         """Bound the collision pairs of the monitored pairs ``due``: those that may be within
         the detection distance and the margin are measured (``wanted``), the others are
         recorded as far with their lower bound."""
-        looked = self._pairs_of(due)
+        looked = kernels.pairs_of(self._start, self._stop, due)
         wanted[looked] = False
         self._candidates[looked] = False  # a pair found far keeps none; settle sets the rest
         two = self._is_self_group[due]
@@ -242,11 +242,6 @@ class DistanceEngine:
             self._candidates,
         )
         self.coherence.looked(looked, *placed, d_min[looked], near)
-
-    def _pairs_of(self, groups: np.ndarray) -> np.ndarray:
-        """The collision pairs (indices) of monitored pairs ``groups``, in order."""
-        ranges = [np.arange(self._start[g], self._stop[g]) for g in groups.tolist()]
-        return np.concatenate(ranges) if ranges else np.zeros(0, dtype=int)
 
     def _rows(
         self,

@@ -33,6 +33,8 @@ look = implementation.look
 misses = implementation.misses
 pose_fault = implementation.pose_fault
 settle = implementation.settle
+pairs_of = implementation.pairs_of
+looked = implementation.looked
 Records = implementation.Records
 group_minima = implementation.group_minima
 summary = implementation.summary
@@ -60,9 +62,11 @@ __all__ = [
     "frame_jacobian",
     "group_minima",
     "look",
+    "looked",
     "manipulability",
     "misses",
     "pair_rows",
+    "pairs_of",
     "point_rows",
     "pose_fault",
     "potential",

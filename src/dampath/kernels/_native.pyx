@@ -4,8 +4,8 @@ numpy twin of every function, with the same signature and documentation.
 
 The kernels of every tick reach their arrays by pointer (``F1``.. below): a typed
 memoryview costs ~120 ns to take from a numpy array, a pointer ~5 ns (measured: 7 arrays,
-0.88 us against 0.06 us), and a tick passes some eighty arrays. The due ticks' kernels
-(``look``, ``settle``) and ``pose_fault`` keep memoryviews."""
+0.88 us against 0.06 us), and a tick passes some eighty arrays. ``pose_fault`` keeps
+memoryviews (one 4x4 pose)."""
 
 import numpy as np
 
@@ -552,25 +552,27 @@ def body_poses(joints_, body_joint_, local_):
     return out
 
 
-def look(const double[:, :, :] rotations, const double[:, :] translations,
-         const double[:, :, ::1] ends, const long[::1] body, const double[::1] outer,
-         const double[::1] inner, const double[:, ::1] centres, const double[::1] radii,
-         const long[::1] starts, const long[::1] stops, const long[::1] groups, double band,
-         double margin, double detection, wanted):
-    cdef Py_ssize_t count = groups.shape[0], a, g, c
-    cdef unsigned char[::1] mark = wanted.view(np.uint8)
-    lower_out = np.empty(count)
-    far_out = np.zeros(count, dtype=bool)
-    cdef double[::1] best_lower = lower_out
-    cdef unsigned char[::1] far = far_out.view(np.uint8)
+def look(rotations, translations, ends_, body_, outer_, inner_, centres_, radii_, starts_,
+         stops_, groups_, double band, double margin, double detection, wanted):
+    cdef F3 R = f3(rotations), ends = f3(ends_)
+    cdef F2 T = f2(translations), centres = f2(centres_)
+    cdef I1 body = i1(body_), starts = i1(starts_), stops = i1(stops_), groups = i1(groups_)
+    cdef F1 outer = f1(outer_), inner = f1(inner_), radii = f1(radii_)
+    cdef B1 mark = b1(wanted)
+    cdef Py_ssize_t count = groups.n, a, c
+    cdef int64_t g
+    lower_out, far_out = _new(cnp.NPY_DOUBLE, count), np.zeros(count, dtype=bool)
+    cdef double* best_lower = dp(lower_out)
+    cdef unsigned char* far = bp(far_out)
     cdef double lo, up, best_up
     for a in range(count):
-        g = groups[a]
+        g = ix(groups, a)
         best_lower[a] = INFINITY
         best_up = INFINITY
-        for c in range(starts[g], stops[g]):  # first pass: the group's best bounds
-            lo, up = _bounds(rotations, translations, ends, body[c], outer[c], inner[c],
-                             centres[c, 0], centres[c, 1], centres[c, 2], radii[c])
+        for c in range(ix(starts, g), ix(stops, g)):  # first pass: the group's best bounds
+            lo, up = _bounds(R, T, ends, ix(body, c), at1(outer, c), at1(inner, c),
+                             at2(centres, c, 0), at2(centres, c, 1), at2(centres, c, 2),
+                             at1(radii, c))
             if lo < best_lower[a]:
                 best_lower[a] = lo
             if up < best_up:
@@ -578,16 +580,16 @@ def look(const double[:, :, :] rotations, const double[:, :] translations,
         if best_lower[a] > detection + margin:
             far[a] = 1
             continue
-        for c in range(starts[g], stops[g]):  # second pass: the candidates
-            lo, up = _bounds(rotations, translations, ends, body[c], outer[c], inner[c],
-                             centres[c, 0], centres[c, 1], centres[c, 2], radii[c])
+        for c in range(ix(starts, g), ix(stops, g)):  # second pass: the candidates
+            lo, up = _bounds(R, T, ends, ix(body, c), at1(outer, c), at1(inner, c),
+                             at2(centres, c, 0), at2(centres, c, 1), at2(centres, c, 2),
+                             at1(radii, c))
             if lo <= best_up + band + margin:
-                mark[c] = 1
+                mark.p[c * mark.s] = 1
     return lower_out, far_out
 
 
-cdef inline (double, double) _bounds(const double[:, :, :] R, const double[:, :] T,
-                                     const double[:, :, ::1] ends, long b, double outer,
+cdef inline (double, double) _bounds(F3 R, F2 T, F3 ends, int64_t b, double outer,
                                      double inner, double cx, double cy, double cz,
                                      double radius) noexcept nogil:
     """Lower and upper bounds of a body's core segment (world) against a solid's sphere."""
@@ -595,8 +597,10 @@ cdef inline (double, double) _bounds(const double[:, :, :] R, const double[:, :]
     cdef double p1[3]
     cdef Py_ssize_t i
     for i in range(3):
-        p0[i] = R[b, i, 0] * ends[b, 0, 0] + R[b, i, 1] * ends[b, 0, 1] + R[b, i, 2] * ends[b, 0, 2] + T[b, i]
-        p1[i] = R[b, i, 0] * ends[b, 1, 0] + R[b, i, 1] * ends[b, 1, 1] + R[b, i, 2] * ends[b, 1, 2] + T[b, i]
+        p0[i] = (at3(R, b, i, 0) * at3(ends, b, 0, 0) + at3(R, b, i, 1) * at3(ends, b, 0, 1)
+                 + at3(R, b, i, 2) * at3(ends, b, 0, 2) + at2(T, b, i))
+        p1[i] = (at3(R, b, i, 0) * at3(ends, b, 1, 0) + at3(R, b, i, 1) * at3(ends, b, 1, 1)
+                 + at3(R, b, i, 2) * at3(ends, b, 1, 2) + at2(T, b, i))
     cdef double ax = p0[0] - cx, ay = p0[1] - cy, az = p0[2] - cz  # centre to a
     cdef double ux = p1[0] - p0[0], uy = p1[1] - p0[1], uz = p1[2] - p0[2]
     cdef double length2 = ux * ux + uy * uy + uz * uz
@@ -614,26 +618,68 @@ cdef inline (double, double) _bounds(const double[:, :, :] R, const double[:, :]
     return d_seg - outer - radius, upper
 
 
-def settle(const long[::1] groups, const long[::1] active, const double[::1] values,
-           const long[::1] group, const double[::1] d_min, double band, double margin,
-           double detection, const long[::1] starts, const long[::1] stops, candidates):
-    cdef Py_ssize_t count = groups.shape[0], a, g, c, i
-    cdef unsigned char[::1] mark = candidates.view(np.uint8)  # cleared, then the near ones
-    near_out = np.zeros(count, dtype=bool)
-    cdef unsigned char[::1] near = near_out.view(np.uint8)
-    cdef unsigned char[::1] keep = np.zeros(d_min.shape[0], dtype=np.uint8)
+def settle(groups_, active_, values_, group_, d_min_, double band, double margin,
+           double detection, starts_, stops_, candidates):
+    cdef I1 groups = i1(groups_), active = i1(active_), group = i1(group_)
+    cdef I1 starts = i1(starts_), stops = i1(stops_)
+    cdef F1 values = f1(values_), d_min = f1(d_min_)
+    cdef B1 mark = b1(candidates)  # cleared, then the near ones
+    cdef Py_ssize_t count = groups.n, a, c, i
+    cdef int64_t g
+    near_out, keep_out = np.zeros(count, dtype=bool), np.zeros(d_min.n, dtype=bool)
+    cdef unsigned char* near = bp(near_out)
+    cdef unsigned char* keep = bp(keep_out)
     for a in range(count):
-        g = groups[a]
-        for c in range(starts[g], stops[g]):
-            mark[c] = 0
-        if d_min[g] <= detection + margin:
+        g = ix(groups, a)
+        for c in range(ix(starts, g), ix(stops, g)):
+            mark.p[c * mark.s] = 0
+        if at1(d_min, g) <= detection + margin:
             near[a] = 1
             keep[g] = 1
-    for i in range(active.shape[0]):
-        g = group[i]
-        if keep[g] and values[i] <= d_min[g] + band + margin:
-            mark[active[i]] = 1
+    for i in range(active.n):
+        g = ix(group, i)
+        if keep[g] and at1(values, i) <= at1(d_min, g) + band + margin:
+            mark.p[ix(active, i) * mark.s] = 1
     return near_out
+
+
+def pairs_of(starts_, stops_, groups_):
+    cdef I1 starts = i1(starts_), stops = i1(stops_), groups = i1(groups_)
+    cdef Py_ssize_t total = 0, a, n = 0
+    cdef int64_t c
+    for a in range(groups.n):
+        total += ix(stops, ix(groups, a)) - ix(starts, ix(groups, a))
+    out = _new(cnp.NPY_INT64, total)
+    cdef int64_t* pairs = lp(out)
+    for a in range(groups.n):
+        for c in range(ix(starts, ix(groups, a)), ix(stops, ix(groups, a))):
+            pairs[n] = c
+            n += 1
+    return out
+
+
+def looked(pairs_, lower_, near_, second_, side_body_, rotations, translations, rotation_ref,
+           translation_ref, lower_ref, near_ref):
+    cdef I1 pairs = i1(pairs_), second = i1(second_), side_body = i1(side_body_)
+    cdef F1 lower = f1(lower_), lower_to = f1(lower_ref)
+    cdef B1 near = b1(near_), near_to = b1(near_ref)
+    cdef F3 R = f3(rotations), R_to = f3(rotation_ref)
+    cdef F2 T = f2(translations), T_to = f2(translation_ref)
+    cdef Py_ssize_t a, i, j, side
+    cdef int64_t g, b, s
+    for a in range(pairs.n):
+        g = ix(pairs, a)
+        lower_to.p[g * lower_to.s] = at1(lower, a)
+        near_to.p[g * near_to.s] = near.p[a * near.s]
+        for side in range(2):  # the pair's side g, and its second side, if any
+            s = g if side == 0 else ix(second, g)
+            if s < 0:
+                continue
+            b = ix(side_body, s)
+            for i in range(3):
+                T_to.p[s * T_to.s0 + i * T_to.s1] = at2(T, b, i)
+                for j in range(3):
+                    R_to.p[s * R_to.s0 + i * R_to.s1 + j * R_to.s2] = at3(R, b, i, j)
 
 
 def pose_fault(const double[:, :] pose, double reach, double orthonormal):

@@ -437,6 +437,37 @@ def look(
     return best_lower, far
 
 
+def pairs_of(starts: np.ndarray, stops: np.ndarray, groups: np.ndarray) -> np.ndarray:
+    """The collision pairs ``starts[g]:stops[g]`` of the groups ``groups``, in order."""
+    ranges = [np.arange(starts[g], stops[g]) for g in groups.tolist()]
+    return np.concatenate(ranges).astype(np.int64) if ranges else np.zeros(0, dtype=np.int64)
+
+
+def looked(
+    pairs: np.ndarray,
+    lower: np.ndarray,
+    near: np.ndarray,
+    second: np.ndarray,
+    side_body: np.ndarray,
+    rotations: np.ndarray,
+    translations: np.ndarray,
+    rotation_ref: np.ndarray,
+    translation_ref: np.ndarray,
+    lower_ref: np.ndarray,
+    near_ref: np.ndarray,
+) -> None:
+    """Record a look at the monitored pairs ``pairs`` (k,): their ``lower`` bounds and
+    ``near`` flags (k,) into ``lower_ref`` and ``near_ref``, and the poses (``rotations``,
+    ``translations``) of the bodies ``side_body`` of their sides (pair g's own side g and
+    its ``second[g]``, -1: none) into ``rotation_ref`` and ``translation_ref``."""
+    other = second[pairs]
+    sides = np.concatenate([pairs, other[other >= 0]])
+    rotation_ref[sides] = rotations[side_body[sides]]
+    translation_ref[sides] = translations[side_body[sides]]
+    lower_ref[pairs] = lower
+    near_ref[pairs] = near
+
+
 def settle(
     groups: np.ndarray,
     active: np.ndarray,
