@@ -399,3 +399,14 @@ def test_pairs_of_and_looked_as_the_reference(seed, groups):
         kernel(chosen, lower, near, second, side_body, R, t, *refs, *flags)
         written.append((*refs, *flags))
     assert all(np.array_equal(a, b) for a, b in zip(*written, strict=True))
+
+
+@settings(max_examples=50, deadline=None)
+@given(seeds)
+def test_pose_gap_as_the_reference(seed):
+    rng = np.random.default_rng(seed)
+    pose, target = np.eye(4), np.asfortranarray(np.eye(4))  # any layout
+    pose[:3, :3], pose[:3, 3] = rotations(rng, 1)[0], rng.normal(size=3)
+    target[:3, :3], target[:3, 3] = rotations(rng, 1)[0], rng.normal(size=3)
+    (e_a, r_a), (e_b, r_b) = native.pose_gap(pose, target), reference.pose_gap(pose, target)
+    assert np.array_equal(e_a[:3], e_b[:3]) and np.allclose(r_a, r_b, rtol=0, atol=1e-15)

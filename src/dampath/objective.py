@@ -123,8 +123,11 @@ def paper_objectives(
 
 def total(objectives: Sequence[Objective], state: TickState) -> tuple[float, np.ndarray]:
     """H and grad H (n,) of the sum of ``objectives`` at ``state``."""
-    value, grad = 0.0, np.zeros(state.robot.n)
-    for objective in objectives:
+    if not objectives:
+        return 0.0, np.zeros(state.robot.n)
+    value, grad = objectives[0].evaluate(state)
+    value, grad = float(value), np.array(grad, dtype=float)  # a copy: the sum's own
+    for objective in objectives[1:]:
         h, g = objective.evaluate(state)
         value, grad = value + h, grad + g
     return value, grad

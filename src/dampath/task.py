@@ -19,9 +19,8 @@ from dampath.state import TickState
 
 def pose_error(pose: np.ndarray, target: np.ndarray) -> np.ndarray:
     """``[p_d - p; log3(R_d R^T)]`` (m, rad), world frame, from two 4x4 poses."""
-    error = np.empty(6)
-    error[:3] = target[:3, 3] - pose[:3, 3]
-    error[3:] = pin.log3(target[:3, :3] @ pose[:3, :3].T)
+    error, relative = kernels.pose_gap(pose, target)
+    error[3:] = pin.log3(relative)
     return error
 
 

@@ -41,6 +41,7 @@ summary = implementation.summary
 body_poses = implementation.body_poses
 finite = implementation.finite
 bounded = implementation.bounded
+pose_gap = implementation.pose_gap
 above = implementation.above
 residual_norm = implementation.residual_norm
 frame_jacobian = implementation.frame_jacobian
@@ -69,6 +70,7 @@ __all__ = [
     "pairs_of",
     "point_rows",
     "pose_fault",
+    "pose_gap",
     "potential",
     "reference",
     "residual_norm",

@@ -423,6 +423,25 @@ def stack_rows(list parts, list shifts):
     return ids_, G_, h_, value_, gain_
 
 
+def pose_gap(pose_, target_):
+    cdef F2 pose = f2(pose_), target = f2(target_)
+    _need(pose.n0 == 4 and pose.n1 == 4 and target.n0 == 4 and target.n1 == 4,
+          "pose_gap: two 4x4 poses are needed")
+    error_, relative_ = _new(cnp.NPY_DOUBLE, 6), _new(cnp.NPY_DOUBLE, 3, 3)
+    cdef double* error = dp(error_)
+    cdef double* relative = dp(relative_)
+    cdef Py_ssize_t i, j, k
+    cdef double acc
+    for i in range(3):
+        error[i] = at2(target, i, 3) - at2(pose, i, 3)
+        for j in range(3):
+            acc = 0.0
+            for k in range(3):
+                acc = acc + at2(target, i, k) * at2(pose, j, k)
+            relative[3 * i + j] = acc
+    return error_, relative_
+
+
 def bounded(x_, double bound):
     cdef F1 x = f1(x_)
     cdef Py_ssize_t i

@@ -170,6 +170,14 @@ def stack_rows(parts: list, shifts: list) -> tuple[np.ndarray, ...]:
     )
 
 
+def pose_gap(pose: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Of two 4x4 poses: an error vector (6,) whose first three entries are ``p_d - p`` (m;
+    the last three are left to the caller), and ``R_d R^T`` (3, 3)."""
+    error = np.empty(6)
+    error[:3] = target[:3, 3] - pose[:3, 3]
+    return error, target[:3, :3] @ pose[:3, :3].T
+
+
 def bounded(x: np.ndarray, bound: float) -> bool:
     """Whether every entry of ``x`` (1-D) is finite and at most ``bound`` in magnitude."""
     return bool(np.isfinite(x).all() and np.abs(x).max(initial=0.0) <= bound)
