@@ -410,3 +410,12 @@ def test_pose_gap_as_the_reference(seed):
     target[:3, :3], target[:3, 3] = rotations(rng, 1)[0], rng.normal(size=3)
     (e_a, r_a), (e_b, r_b) = native.pose_gap(pose, target), reference.pose_gap(pose, target)
     assert np.array_equal(e_a[:3], e_b[:3]) and np.allclose(r_a, r_b, rtol=0, atol=1e-15)
+
+
+@settings(max_examples=30, deadline=None)
+@given(seeds, st.integers(0, 6))
+def test_homogeneous_as_the_reference(seed, k):
+    rng = np.random.default_rng(seed)
+    R = [np.asfortranarray(r) for r in rotations(rng, k)]  # Eigen's column-major views
+    t = list(rng.normal(size=(k, 3)))
+    assert np.array_equal(native.homogeneous(R, t), reference.homogeneous(R, t))

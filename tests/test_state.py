@@ -124,3 +124,15 @@ def test_update_checks_q_and_carries_the_distances(scene, kaerot):
     assert np.allclose(state.distances.distance, engine.compute(scene.home(8)).distance, atol=1e-9)
     with pytest.raises(dampath.InputError, match="another robot"):
         engine.measure(plain)
+
+
+def test_poses_follow_every_pass(kaerot, rng):
+    """The state reads the joints' poses through views of Pinocchio's data.oMi: after each
+    pass they equal the poses of a separate forward kinematics at the same q."""
+    state, data = TickState(kaerot), kaerot.model.createData()
+    for _ in range(3):
+        q = kaerot.random_configuration(rng)
+        state.update(q)
+        pin.forwardKinematics(kaerot.model, data, q)
+        expected = np.array([m.homogeneous for m in data.oMi])
+        assert np.array_equal(state.poses, expected)

@@ -46,7 +46,11 @@ class TickState:
         # (6, n): every joint's axis [v_O; omega], world frame (a one-dof model's comes as
         # a (6,) vector from the binding: the reshape keeps it a view)
         self.J = self.data.J.reshape(6, robot.n)
-        self._placements = [self.data.oMi[j] for j in range(self.model.njoints)]
+        # the joints' world rotations and translations: numpy views into data.oMi, which
+        # follow every pass (the binding hands out views of Eigen's memory; a test guards it)
+        placements = [self.data.oMi[j] for j in range(self.model.njoints)]
+        self._rotations = [p.rotation for p in placements]
+        self._translations = [p.translation for p in placements]
         self.poses = np.tile(np.eye(4), (self.model.njoints, 1, 1))  # oMi as (njoints, 4, 4)
         # support[j, k]: dof k moves joint j (Pinocchio's supports, as a mask)
         self.support = np.zeros((self.model.njoints, robot.n))
@@ -62,7 +66,7 @@ class TickState:
         pin.computeJointJacobians(self.model, self.data, q)
         pin.computeJointKinematicHessians(self.model, self.data, q)
         self.q = q
-        self.poses = np.array([p.homogeneous for p in self._placements])
+        self.poses = kernels.homogeneous(self._rotations, self._translations)
         done = time.perf_counter()
         self.distances = self.engine.measure(self) if self.engine is not None else None
         self.timings = {"kinematics": done - start, "distances": time.perf_counter() - done}

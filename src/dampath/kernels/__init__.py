@@ -41,6 +41,7 @@ summary = implementation.summary
 body_poses = implementation.body_poses
 finite = implementation.finite
 bounded = implementation.bounded
+homogeneous = implementation.homogeneous
 pose_gap = implementation.pose_gap
 above = implementation.above
 residual_norm = implementation.residual_norm
@@ -62,6 +63,7 @@ __all__ = [
     "finite",
     "frame_jacobian",
     "group_minima",
+    "homogeneous",
     "look",
     "looked",
     "manipulability",

@@ -442,6 +442,25 @@ def pose_gap(pose_, target_):
     return error_, relative_
 
 
+def homogeneous(list rotations, list translations):
+    cdef Py_ssize_t k = len(rotations), a, i, j
+    _need(len(translations) == k, "homogeneous: as many rotations as translations are needed")
+    out = _new(cnp.NPY_DOUBLE, k, 4, 4)
+    cdef double* poses = dp(out)
+    cdef F2 R
+    cdef F1 t
+    for a in range(k):
+        R, t = f2(rotations[a]), f1(translations[a])
+        _need(R.n0 == 3 and R.n1 == 3 and t.n == 3, "homogeneous: (3, 3) and (3,) are needed")
+        for i in range(3):
+            for j in range(3):
+                poses[16 * a + 4 * i + j] = at2(R, i, j)
+            poses[16 * a + 4 * i + 3] = at1(t, i)
+            poses[16 * a + 12 + i] = 0.0
+        poses[16 * a + 15] = 1.0
+    return out
+
+
 def bounded(x_, double bound):
     cdef F1 x = f1(x_)
     cdef Py_ssize_t i

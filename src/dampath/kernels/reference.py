@@ -178,6 +178,16 @@ def pose_gap(pose: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, np.ndarr
     return error, target[:3, :3] @ pose[:3, :3].T
 
 
+def homogeneous(rotations: list, translations: list) -> np.ndarray:
+    """The 4x4 poses (k, 4, 4) of k rotations (3, 3) and translations (3,), any layout."""
+    poses = np.zeros((len(rotations), 4, 4))
+    poses[:, 3, 3] = 1.0
+    if rotations:
+        poses[:, :3, :3] = np.array(rotations)
+        poses[:, :3, 3] = np.array(translations)
+    return poses
+
+
 def bounded(x: np.ndarray, bound: float) -> bool:
     """Whether every entry of ``x`` (1-D) is finite and at most ``bound`` in magnitude."""
     return bool(np.isfinite(x).all() and np.abs(x).max(initial=0.0) <= bound)
