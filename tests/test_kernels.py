@@ -419,3 +419,58 @@ def test_homogeneous_as_the_reference(seed, k):
     R = [np.asfortranarray(r) for r in rotations(rng, k)]  # Eigen's column-major views
     t = list(rng.normal(size=(k, 3)))
     assert np.array_equal(native.homogeneous(R, t), reference.homogeneous(R, t))
+
+
+@settings(max_examples=100, deadline=None)
+@given(seeds, st.integers(0, 4), st.sampled_from(["random", "dependent", "nearly", "nan"]))
+def test_equality_as_the_reference(seed, w, case):
+    """Random KKT systems of 8 joints, the task and w working rows; rows made dependent,
+    nearly dependent (a sine of 1e-9, beyond MIN_SINGULAR) or not finite: native and
+    reference agree on rank deficiency and, where solved, on x and nu."""
+    rng = np.random.default_rng(seed)
+    n, m = 8, 3
+    M = np.diag(rng.uniform(0.5, 2.0, size=n))
+    J, G = rng.normal(size=(m, n)), rng.normal(size=(w, n))
+    if w and case == "dependent":
+        G[-1] = J[0] - 2.0 * J[1]
+    if w and case == "nearly":
+        G[-1] = J[0] + 1e-9 * rng.normal(size=n)
+    if case == "nan":
+        J[0, 0] = np.nan
+    c, b, h, grad = rng.normal(size=n), rng.normal(size=m), rng.normal(size=w), rng.normal(size=n)
+    got = native.equality(M, J, G, c, b, h, grad, 1e-6)
+    want = reference.equality(M, J, G, c, b, h, grad, 1e-6)
+    assert (got is None) == (want is None)
+    if case == "random" or (case != "nan" and not w):
+        assert got is not None
+    if got is not None:
+        assert np.allclose(got[0], want[0], rtol=1e-10, atol=1e-12)
+        assert np.allclose(got[1], want[1], rtol=1e-10, atol=1e-12)
+        J_ew = np.vstack([J, G])  # and the answer is that of the KKT system
+        assert np.allclose(J_ew @ got[0], np.concatenate([b, h]), atol=1e-10)
+        assert np.allclose(M @ got[0] + c + J_ew.T @ got[1][:, 0], 0.0, atol=1e-10)
+
+
+def test_equality_beyond_the_native_size_is_the_references():
+    rng = np.random.default_rng(3)
+    n, m, w = 40, 6, 20  # 66 > MAX_KKT
+    M, J, G = np.eye(n), rng.normal(size=(m, n)), rng.normal(size=(w, n))
+    args = (M, J, G, rng.normal(size=n), rng.normal(size=m), rng.normal(size=w), np.zeros(n))
+    got, want = native.equality(*args, 1e-6), reference.equality(*args, 1e-6)
+    assert np.array_equal(got[0], want[0]) and np.array_equal(got[1], want[1])
+
+
+@settings(max_examples=100, deadline=None)
+@given(seeds, st.integers(0, 15))
+def test_violations_as_the_reference(seed, k):
+    rng = np.random.default_rng(seed)
+    G, x = rng.normal(size=(k, 8)), rng.normal(size=8)
+    h = G @ x + rng.normal(scale=0.5, size=k)
+    skip = np.sort(rng.choice(k, size=rng.integers(0, k + 1), replace=False)).astype(np.int64)
+    got = native.violations(G, h, x, skip)
+    assert np.array_equal(got, reference.violations(G, h, x, skip))
+    excess = G @ x - h
+    assert set(got.tolist()) == set(np.flatnonzero(excess > 1e-9 * (1 + np.abs(h))).tolist()) - set(
+        skip.tolist()
+    )
+    assert np.all(np.diff(excess[got]) <= 0.0)

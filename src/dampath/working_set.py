@@ -38,6 +38,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from dampath import kernels
 from dampath.errors import InputError
 from dampath.problem import TickProblem
 from dampath.result import StepResult, StepStatus, result_of
@@ -82,34 +83,24 @@ def solve_equality(problem: TickProblem, rows: np.ndarray) -> EqualitySolution |
 
     The closed forms are evaluated through the KKT system ``[[M, J_ew^T], [J_ew, 0]]``,
     which gives the same qdot and nu without squaring the condition number of J_ew, with
-    one step of iterative refinement (near a singularity grad H reaches 1e6 and more).
+    one step of iterative refinement (near a singularity grad H reaches 1e6 and more):
+    :func:`dampath.kernels.equality`.
     """
-    n, m = problem.M.shape[0], problem.J.shape[0]
-    k = m + rows.size
-    kkt = np.zeros((n + k, n + k))
-    kkt[:n, :n] = problem.M
-    J_ew = kkt[n:, :n]  # a view: [J; G_W] written into the KKT matrix
-    J_ew[:m] = problem.J
-    J_ew[m:] = problem.rows.G[rows]
-    kkt[:n, n:] = J_ew.T
-    if k > n:  # more rows than joints: J_ew cannot have full row rank
+    m, rows_ = problem.J.shape[0], problem.rows
+    found = kernels.equality(
+        problem.M,
+        problem.J,
+        rows_.G[rows],
+        problem.c,
+        problem.b,
+        rows_.h[rows],
+        problem.grad_H,
+        MIN_SINGULAR,
+    )
+    if found is None:
         return None
-    singular = np.linalg.svd(J_ew / np.sqrt(np.diag(problem.M)), compute_uv=False)
-    if not singular[-1] >= MIN_SINGULAR * singular[0]:  # also false for NaN
-        return None
-    drive = np.zeros((n + k, 2))  # [-c; b; h_W] and [-grad H; 0]
-    drive[:n, 0] = -problem.c
-    drive[n : n + m, 0] = problem.b
-    drive[n + m :, 0] = problem.rows.h[rows]
-    drive[:n, 1] = -problem.grad_H
-    try:
-        inverse = np.linalg.inv(kkt)
-    except np.linalg.LinAlgError:
-        return None
-    solution = inverse @ drive
-    solution += inverse @ (drive - kkt @ solution)  # one step of iterative refinement
-    qdot, nu, nu_14 = solution[:n, 0], solution[n:, 0], solution[n:, 1]
-    return EqualitySolution(qdot, nu[:m], nu[m:], nu_14[m:])
+    qdot, nu = found
+    return EqualitySolution(qdot, nu[:m, 0], nu[m:, 0], nu[m:, 1])
 
 
 @dataclass
@@ -154,10 +145,8 @@ class Basic:
     def predicted(self, qdot: np.ndarray, working: list[int]) -> list[int]:
         """Rows outside W that the step would violate, most violated first."""
         rows = self.problem.rows
-        excess = rows.G @ qdot - rows.h
-        excess[working] = -np.inf
-        violated = np.flatnonzero(excess > 1e-9 * (1.0 + np.abs(rows.h)))
-        return violated[np.argsort(-excess[violated])].tolist()
+        skip = np.array(working, dtype=np.int64)
+        return kernels.violations(rows.G, rows.h, qdot, skip).tolist()
 
     def grow(self, working: list[int], violated: list[int], mu: np.ndarray) -> list[int]:
         """Add predicted violators while W has room. With W full, first release the members

@@ -41,6 +41,8 @@ summary = implementation.summary
 body_poses = implementation.body_poses
 finite = implementation.finite
 bounded = implementation.bounded
+equality = implementation.equality
+violations = implementation.violations
 homogeneous = implementation.homogeneous
 pose_gap = implementation.pose_gap
 above = implementation.above
@@ -60,6 +62,7 @@ __all__ = [
     "displacement",
     "distance_rows",
     "due",
+    "equality",
     "finite",
     "frame_jacobian",
     "group_minima",
@@ -79,4 +82,5 @@ __all__ = [
     "settle",
     "stack_rows",
     "summary",
+    "violations",
 ]

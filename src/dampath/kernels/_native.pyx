@@ -461,6 +461,187 @@ def homogeneous(list rotations, list translations):
     return out
 
 
+cdef enum:
+    MAX_KKT = 64  # joints + task rows + working rows of a KKT system solved here
+
+
+def equality(M_, J_, G_, c_, b_, h_, grad_, double min_singular):
+    cdef F2 M = f2(M_), J = f2(J_), G = f2(G_)
+    cdef F1 c = f1(c_), b = f1(b_), h = f1(h_), grad = f1(grad_)
+    cdef Py_ssize_t n = M.n0, m = J.n0, w = G.n0, k = m + w, size = n + m + w, i, j, r
+    _need(M.n1 == n and J.n1 == n and G.n1 == n and c.n == n and b.n == m and h.n == w
+          and grad.n == n, "equality: M, J, G, c, b, h and grad do not fit")
+    if k > n:
+        return None
+    if size > MAX_KKT:  # larger than the stack arrays below: numpy's
+        from dampath.kernels import reference
+        return reference.equality(M_, J_, G_, c_, b_, h_, grad_, min_singular)
+    cdef double A[MAX_KKT][MAX_KKT]  # J_ew diag(M)^-1/2, then its rows orthogonalised
+    for r in range(k):
+        for j in range(n):
+            A[r][j] = (at2(J, r, j) if r < m else at2(G, r - m, j)) / sqrt(at2(M, j, j))
+    if not _full_rank(A, k, n, min_singular):
+        return None
+    cdef double K[MAX_KKT][MAX_KKT]
+    cdef double LU[MAX_KKT][MAX_KKT]
+    cdef double X[MAX_KKT][2]
+    cdef double D[MAX_KKT][2]
+    cdef double E[MAX_KKT][2]
+    cdef int pivot[MAX_KKT]
+    for i in range(size):
+        for j in range(size):
+            K[i][j] = 0.0
+    for i in range(n):
+        for j in range(n):
+            K[i][j] = at2(M, i, j)
+    for r in range(k):
+        for j in range(n):
+            K[n + r][j] = K[j][n + r] = at2(J, r, j) if r < m else at2(G, r - m, j)
+    for i in range(size):
+        D[i][0] = -at1(c, i) if i < n else (at1(b, i - n) if i < n + m else at1(h, i - n - m))
+        D[i][1] = -at1(grad, i) if i < n else 0.0
+        for j in range(size):
+            LU[i][j] = K[i][j]
+    if not _lu(LU, pivot, size):
+        return None
+    _lu_solve(LU, pivot, size, D, X)
+    for i in range(size):  # one step of iterative refinement
+        for r in range(2):
+            E[i][r] = D[i][r]
+            for j in range(size):
+                E[i][r] -= K[i][j] * X[j][r]
+    _lu_solve(LU, pivot, size, E, D)
+    x_, nu_ = _new(cnp.NPY_DOUBLE, n), _new(cnp.NPY_DOUBLE, k, 2)
+    cdef double* x = dp(x_)
+    cdef double* nu = dp(nu_)
+    for i in range(size):
+        for r in range(2):
+            X[i][r] += D[i][r]
+    for i in range(n):
+        x[i] = X[i][0]
+    for i in range(k):
+        nu[2 * i], nu[2 * i + 1] = X[n + i][0], X[n + i][1]
+    return x_, nu_
+
+
+cdef bint _full_rank(double (*A)[MAX_KKT], Py_ssize_t k, Py_ssize_t n,
+                     double min_singular) noexcept nogil:
+    """Whether the rows of A (k, n) have singular values of at least ``min_singular`` times
+    the largest: one-sided Jacobi (Hestenes) orthogonalises the rows, whose norms are then the
+    singular values."""
+    cdef Py_ssize_t sweep, p, q, j
+    cdef double alpha, beta, gamma, zeta, t, cs, sn, ap, aq, largest = 0.0, smallest = INFINITY
+    cdef bint rotated = True
+    for sweep in range(60):
+        if not rotated:
+            break
+        rotated = False
+        for p in range(k - 1):
+            for q in range(p + 1, k):
+                alpha = beta = gamma = 0.0
+                for j in range(n):
+                    alpha += A[p][j] * A[p][j]
+                    beta += A[q][j] * A[q][j]
+                    gamma += A[p][j] * A[q][j]
+                if gamma == 0.0 or not (gamma * gamma > 1e-30 * alpha * beta):
+                    continue
+                rotated = True
+                zeta = (beta - alpha) / (2.0 * gamma)
+                t = (1.0 if zeta >= 0.0 else -1.0) / (abs(zeta) + sqrt(1.0 + zeta * zeta))
+                cs = 1.0 / sqrt(1.0 + t * t)
+                sn = cs * t
+                for j in range(n):
+                    ap, aq = A[p][j], A[q][j]
+                    A[p][j], A[q][j] = cs * ap - sn * aq, sn * ap + cs * aq
+    for p in range(k):
+        alpha = 0.0
+        for j in range(n):
+            alpha += A[p][j] * A[p][j]
+        alpha = sqrt(alpha)
+        if alpha != alpha:  # not finite
+            return False
+        largest = alpha if alpha > largest else largest
+        smallest = alpha if alpha < smallest else smallest
+    return smallest >= min_singular * largest  # false for NaN
+
+
+cdef bint _lu(double (*LU)[MAX_KKT], int* pivot, Py_ssize_t size) noexcept nogil:
+    """LU with partial pivoting in place; False for a zero pivot."""
+    cdef Py_ssize_t i, j, r, best
+    cdef double t
+    for i in range(size):
+        best = i
+        for r in range(i + 1, size):
+            if abs(LU[r][i]) > abs(LU[best][i]):
+                best = r
+        pivot[i] = best
+        if not (LU[best][i] != 0.0 and LU[best][i] == LU[best][i]):
+            return False
+        if best != i:
+            for j in range(size):
+                t = LU[i][j]
+                LU[i][j] = LU[best][j]
+                LU[best][j] = t
+        for r in range(i + 1, size):
+            LU[r][i] /= LU[i][i]
+            for j in range(i + 1, size):
+                LU[r][j] -= LU[r][i] * LU[i][j]
+    return True
+
+
+cdef void _lu_solve(double (*LU)[MAX_KKT], int* pivot, Py_ssize_t size, double (*B)[2],
+                    double (*X)[2]) noexcept nogil:
+    """X = K^-1 B for the two columns of B, from _lu's factors."""
+    cdef Py_ssize_t i, j, r
+    cdef double t
+    for i in range(size):
+        X[i][0], X[i][1] = B[i][0], B[i][1]
+    for i in range(size):  # the row exchanges, in order
+        if pivot[i] != i:
+            for r in range(2):
+                t = X[i][r]
+                X[i][r] = X[pivot[i]][r]
+                X[pivot[i]][r] = t
+    for i in range(size):  # L y = P b (unit diagonal)
+        for j in range(i):
+            X[i][0] -= LU[i][j] * X[j][0]
+            X[i][1] -= LU[i][j] * X[j][1]
+    for i in range(size - 1, -1, -1):  # U x = y
+        for j in range(i + 1, size):
+            X[i][0] -= LU[i][j] * X[j][0]
+            X[i][1] -= LU[i][j] * X[j][1]
+        X[i][0] /= LU[i][i]
+        X[i][1] /= LU[i][i]
+
+
+def violations(G_, h_, x_, skip_):
+    cdef F2 G = f2(G_)
+    cdef F1 h = f1(h_), x = f1(x_)
+    cdef I1 skip = i1(skip_)
+    cdef Py_ssize_t k = G.n0, i, c, n = 0, j
+    _need(h.n == k and G.n1 == x.n, "violations: G, h and x do not fit")
+    excess_, order_ = _new(cnp.NPY_DOUBLE, k), _new(cnp.NPY_INT64, k)
+    cdef double* excess = dp(excess_)
+    cdef int64_t* order = lp(order_)
+    cdef double acc
+    for i in range(k):
+        acc = -at1(h, i)
+        for c in range(x.n):
+            acc += at2(G, i, c) * at1(x, c)
+        excess[i] = acc
+    for i in range(skip.n):
+        excess[ix(skip, i)] = -INFINITY
+    for i in range(k):  # missed rows, by decreasing excess (stable: insertion)
+        if excess[i] > 1e-9 * (1.0 + abs(at1(h, i))):
+            j = n
+            while j > 0 and excess[order[j - 1]] < excess[i]:
+                order[j] = order[j - 1]
+                j -= 1
+            order[j] = i
+            n += 1
+    return order_[:n]
+
+
 def bounded(x_, double bound):
     cdef F1 x = f1(x_)
     cdef Py_ssize_t i

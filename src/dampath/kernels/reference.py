@@ -188,6 +188,53 @@ def homogeneous(rotations: list, translations: list) -> np.ndarray:
     return poses
 
 
+def equality(
+    M: np.ndarray,
+    J: np.ndarray,
+    G: np.ndarray,
+    c: np.ndarray,
+    b: np.ndarray,
+    h: np.ndarray,
+    grad: np.ndarray,
+    min_singular: float,
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """The KKT system of an equality problem, ``[[M, J_ew^T], [J_ew, 0]] [x; nu] = [-c;
+    b; h]`` with ``J_ew = [J; G]`` (m + w rows), solved for two right-hand sides (the
+    second ``[-grad; 0]``) with one step of iterative refinement: x (n,), and nu (m + w,
+    2) of both. None when J_ew has more rows than columns, or singular values below
+    ``min_singular`` times the largest in the metric ``diag(M)^-1/2``."""
+    n, k = M.shape[0], J.shape[0] + G.shape[0]
+    J_ew = np.concatenate([J, G])
+    if k > n:
+        return None
+    try:
+        singular = np.linalg.svd(J_ew / np.sqrt(np.diag(M)), compute_uv=False)
+    except np.linalg.LinAlgError:  # no convergence: not finite
+        return None
+    if not singular[-1] >= min_singular * singular[0]:  # also false for NaN
+        return None
+    kkt = np.zeros((n + k, n + k))
+    kkt[:n, :n], kkt[n:, :n], kkt[:n, n:] = M, J_ew, J_ew.T
+    drive = np.zeros((n + k, 2))
+    drive[:n, 0], drive[n:, 0], drive[:n, 1] = -c, np.concatenate([b, h]), -grad
+    try:
+        inverse = np.linalg.inv(kkt)
+    except np.linalg.LinAlgError:
+        return None
+    solution = inverse @ drive
+    solution += inverse @ (drive - kkt @ solution)  # one step of iterative refinement
+    return solution[:n, 0], solution[n:]
+
+
+def violations(G: np.ndarray, h: np.ndarray, x: np.ndarray, skip: np.ndarray) -> np.ndarray:
+    """The rows (indices) that ``x`` misses, ``G_i x - h_i > 1e-9 (1 + |h_i|)``, except
+    those of ``skip``, by decreasing excess (ties in index order)."""
+    excess = G @ x - h
+    excess[skip] = -np.inf
+    missed = np.flatnonzero(excess > 1e-9 * (1.0 + np.abs(h)))
+    return missed[np.argsort(-excess[missed], kind="stable")]
+
+
 def bounded(x: np.ndarray, bound: float) -> bool:
     """Whether every entry of ``x`` (1-D) is finite and at most ``bound`` in magnitude."""
     return bool(np.isfinite(x).all() and np.abs(x).max(initial=0.0) <= bound)
