@@ -474,3 +474,26 @@ def test_violations_as_the_reference(seed, k):
         skip.tolist()
     )
     assert np.all(np.diff(excess[got]) <= 0.0)
+
+
+@settings(max_examples=50, deadline=None)
+@given(seeds, st.integers(0, 12), st.booleans())
+def test_daqp_from_c_is_daqp_solve(seed, k, warm):
+    """Random QPs (8 variables, k inequalities, 3 equalities, a working set to start from
+    or not), some infeasible: DAQP reached from C gives daqp.solve's exit flag and, when
+    solved, its x and multipliers, to the bit."""
+    if not native.daqp_bound():
+        pytest.skip("the installed daqp is not a version whose C structs are verified")
+    rng = np.random.default_rng(seed)
+    n, m = 8, 3
+    H = np.diag(rng.uniform(0.5, 2.0, size=n))
+    G, A = rng.normal(size=(k, n)), rng.normal(size=(m, n))
+    h, b, f = rng.uniform(-0.1, 1.0, size=k), rng.normal(size=m), rng.normal(size=n)
+    ids = np.arange(k, dtype=np.int64)
+    previous = ids[rng.random(k) < 0.3] if warm else ids[:0]
+    arrays = reference.daqp_rows(G, h, A, b, ids, previous)
+    got = native.daqp_solve(H, f, *arrays, 1e-10)
+    want = reference.daqp_solve(H, f, *arrays, 1e-10)
+    assert got[2] == want[2]
+    if got[2] >= 1:  # solved (else DAQP leaves its answer unset)
+        assert np.array_equal(got[0], want[0]) and np.array_equal(got[1], want[1])

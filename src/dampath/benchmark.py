@@ -40,6 +40,7 @@ import yaml
 from dampath import kernels
 from dampath.distances.narrow_phase import CoalNarrowPhase, distance_data
 from dampath.qp import SOLVER_SETTINGS, VelocityIK, daqp_arrays, tick_qp
+from dampath.realtime import gc_paused
 from dampath.result import StepResult
 from dampath.robots.robot import Robot
 from dampath.scenario import Scenario, make_solver, optimal_start
@@ -164,7 +165,9 @@ def measure(scenario: Scenario, ticks: int, block: int = 200, cold: int = 3) -> 
     block untimed: a controller runs one solver, hot in the caches, and interleaving eight
     solvers tick by tick would time their cache misses instead. The floor replays the
     QP's (daqp) block: its states, the pairs its engine measured, the problems it solved.
-    Pink with its collision barrier (about 10 ms a tick) runs the first block only.
+    Pink with its collision barrier (about 10 ms a tick) runs the first block only. Every
+    row runs with the cyclic garbage collector paused, as a controller's loop should
+    (:mod:`dampath.realtime`).
     """
     dt = scenario.dt
     installed = qpsolvers.available_solvers
@@ -180,32 +183,9 @@ def measure(scenario: Scenario, ticks: int, block: int = 200, cold: int = 3) -> 
         call = pink_tick(reference, dt, barrier)
         if call is not None:
             calls[name] = call
-    floor = NativeFloor(reference)
-    samples: dict[str, list[float]] = {name: [] for name in [*calls, FLOOR]}
-    phases: dict[str, dict[str, list[float]]] = {}
     states = path_states(scenario, ticks)
-    for first in range(0, len(states), block):
-        chunk = states[first : first + block]
-        replay = []
-        for name, call in calls.items():
-            if name == BARRIER and first:
-                continue
-            for i, state in enumerate(chunk):
-                start = time.perf_counter()
-                result = call(state)
-                elapsed = time.perf_counter() - start
-                if call is calls["dampath QP (daqp)"]:
-                    replay.append((state, reference.engine.narrow.measured, result))
-                if i < cold:
-                    continue
-                samples[name].append(1e6 * elapsed)
-                if isinstance(result, StepResult):
-                    for phase, seconds in result.timings.items():
-                        phases.setdefault(name, {}).setdefault(phase, []).append(1e6 * seconds)
-        for i, (state, active, result) in enumerate(replay):
-            seconds = floor.seconds(state, active, result)
-            if i >= cold:
-                samples[FLOOR].append(1e6 * seconds)
+    with gc_paused():  # every row as a controller's loop runs (dampath.realtime)
+        samples, phases = _timed(calls, states, NativeFloor(reference), block, cold)
     return {
         "scenario": str(scenario.source),
         "ticks": ticks,
@@ -216,6 +196,38 @@ def measure(scenario: Scenario, ticks: int, block: int = 200, cold: int = 3) -> 
         "versions": versions(),
         "rows": rows(samples, phases),
     }
+
+
+def _timed(
+    calls: dict[str, Tick], states: list[State], floor: NativeFloor, block: int, cold: int
+) -> tuple[dict[str, list[float]], dict[str, dict[str, list[float]]]]:
+    """Each row's tick times (us) and dampath's phases, by turns of ``block`` states; the
+    floor replays the QP's (daqp) blocks."""
+    samples: dict[str, list[float]] = {name: [] for name in [*calls, FLOOR]}
+    phases: dict[str, dict[str, list[float]]] = {}
+    qp = calls["dampath QP (daqp)"]
+    for first in range(0, len(states), block):
+        replay = []
+        for name, call in calls.items():
+            if name == BARRIER and first:
+                continue
+            for i, state in enumerate(states[first : first + block]):
+                start = time.perf_counter()
+                result = call(state)
+                elapsed = time.perf_counter() - start
+                if call is qp:
+                    replay.append((state, floor.engine.narrow.measured, result))
+                if i < cold:
+                    continue
+                samples[name].append(1e6 * elapsed)
+                if isinstance(result, StepResult):
+                    for phase, seconds in result.timings.items():
+                        phases.setdefault(name, {}).setdefault(phase, []).append(1e6 * seconds)
+        for i, (state, measured, result) in enumerate(replay):
+            seconds = floor.seconds(state, measured, result)
+            if i >= cold:
+                samples[FLOOR].append(1e6 * seconds)
+    return samples, phases
 
 
 def rows(samples: dict[str, list[float]], phases: dict[str, dict[str, list[float]]]) -> list[dict]:

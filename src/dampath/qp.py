@@ -24,7 +24,6 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
-import daqp
 import numpy as np
 import qpsolvers
 
@@ -147,11 +146,12 @@ class VelocityIK(IKSolver):
 
     def _daqp(self, qp: QP) -> Found | None:
         """DAQP on ``[G; A]``, warm-started from the rows active at the previous tick."""
-        x, _, exitflag, info = daqp.solve(*daqp_arrays(qp, self._previous), **self.settings)
+        x, lam, exitflag = kernels.daqp_solve(
+            *daqp_arrays(qp, self._previous), self.settings["primal_tol"]
+        )
         if exitflag < 1:  # a non-finite x is refused by the checks of _attempt
             return None
         k = qp.h.size
-        lam = info["lam"]
         z = lam[:k]
         return x, z, lam[k:], kernels.above(z, self.config.solver.active_tolerance)
 

@@ -40,6 +40,7 @@ from dampath.config import (
 from dampath.distances import DistanceReport, payload_clearance
 from dampath.errors import ConfigError, ScenarioError
 from dampath.qp import VelocityIK
+from dampath.realtime import gc_paused
 from dampath.result import StepResult
 from dampath.robots import Robot, UrdfRobot, load_robot
 from dampath.scene import Scene, pose_from_xyz_rpy
@@ -445,14 +446,22 @@ def simulate(
     """Integrate the path with ``solver`` from theta(0), W(0) (explicit Euler at the
     scenario's rate, :func:`dampath.compare.drive`). With ``shadow`` (the other method),
     it solves every tick's problem too and their agreement is recorded. ``progress()`` is
-    called after every tick."""
+    called after every tick. The loop runs with the cyclic garbage collector paused
+    (:func:`dampath.realtime.gc_paused`)."""
     for method in (solver, shadow):
         if method is not None:
             method.reset(start.working_set)
     recorder = _Recorder(scenario, solver, progress)
-    q = drive(
-        solver, start.q, scenario.reference, scenario.dt, scenario.ticks, shadow, recorder.observe
-    )
+    with gc_paused():  # as a controller's loop runs (dampath.realtime)
+        q = drive(
+            solver,
+            start.q,
+            scenario.reference,
+            scenario.dt,
+            scenario.ticks,
+            shadow,
+            recorder.observe,
+        )
     return recorder.run(q, shadow is not None)
 
 

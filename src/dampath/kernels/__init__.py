@@ -41,6 +41,7 @@ summary = implementation.summary
 body_poses = implementation.body_poses
 finite = implementation.finite
 bounded = implementation.bounded
+daqp_solve = implementation.daqp_solve
 equality = implementation.equality
 violations = implementation.violations
 homogeneous = implementation.homogeneous
@@ -59,6 +60,7 @@ __all__ = [
     "body_poses",
     "bounded",
     "daqp_rows",
+    "daqp_solve",
     "displacement",
     "distance_rows",
     "due",

@@ -642,6 +642,125 @@ def violations(G_, h_, x_, skip_):
     return order_[:n]
 
 
+# DAQP reached from C: daqp_quadprog of the installed daqp module, whose structs below are
+# those of daqp 0.11.0 (types.h and api.h), bound only for that version (else numpy's twin,
+# which goes through daqp.solve); the same call daqp.solve makes, without its wrapper.
+ctypedef struct DaqpProblem:
+    int n
+    int m
+    int ms
+    double* H
+    double* f
+    double* A
+    double* bupper
+    double* blower
+    int* sense
+    int* break_points
+    int nh
+    int problem_type
+
+ctypedef struct DaqpSettings:
+    double primal_tol
+    double dual_tol
+    double zero_tol
+    double pivot_tol
+    double progress_tol
+    int cycle_tol
+    int iter_limit
+    double fval_bound
+    double eps_prox
+    double eta_prox
+    double rho_soft
+    double rel_subopt
+    double abs_subopt
+    double sing_tol
+    double refactor_tol
+    double time_limit
+    double w_soft
+    int eq_reduction
+    int presolve
+
+ctypedef struct DaqpResult:
+    double* x
+    double* lam
+    double fval
+    double soft_slack
+    int exitflag
+    int iter
+    int nodes
+    double solve_time
+    double setup_time
+
+ctypedef void (*daqp_quadprog_t)(DaqpResult*, DaqpProblem*, DaqpSettings*) noexcept nogil
+ctypedef void (*daqp_defaults_t)(DaqpSettings*) noexcept nogil
+
+#: The daqp versions whose structs are those above.
+DAQP_VERIFIED = ("0.11.0",)
+cdef daqp_quadprog_t _quadprog = NULL
+cdef DaqpSettings _defaults
+cdef int _bound = 0  # 0 not tried, 1 bound, -1 not bindable
+
+
+cdef int _bind_daqp() except -2:
+    """Find daqp_quadprog and daqp_default_settings in the loaded daqp module."""
+    global _quadprog, _bound
+    import ctypes
+    import importlib.metadata
+
+    import daqp
+    _bound = -1
+    if importlib.metadata.version("daqp") not in DAQP_VERIFIED:
+        return _bound
+    try:
+        library = ctypes.CDLL(daqp.__file__)
+        quadprog = ctypes.cast(library.daqp_quadprog, ctypes.c_void_p).value
+        defaults = ctypes.cast(library.daqp_default_settings, ctypes.c_void_p).value
+    except (OSError, AttributeError):
+        return _bound
+    (<daqp_defaults_t><size_t>defaults)(&_defaults)
+    _quadprog = <daqp_quadprog_t><size_t>quadprog
+    _bound = 1
+    return _bound
+
+
+def daqp_bound():
+    """Whether DAQP is reached from C (the installed daqp is a verified version)."""
+    return (_bind_daqp() if _bound == 0 else _bound) == 1
+
+
+def daqp_solve(H_, f_, A_, upper_, lower_, sense_, double primal_tol):
+    if not daqp_bound():
+        from dampath.kernels import reference
+        return reference.daqp_solve(H_, f_, A_, upper_, lower_, sense_, primal_tol)
+    cdef F2 H = f2(H_), A = f2(A_)
+    cdef F1 f = f1(f_), upper = f1(upper_), lower = f1(lower_)
+    cdef cnp.ndarray sense_array = _array(sense_, cnp.NPY_INT, 1)
+    cdef Py_ssize_t n = H.n0, m = upper.n
+    _need(H.n1 == n and H.s0 == n and H.s1 == 1 and f.n == n and f.s == 1 and A.n0 == m
+          and (m == 0 or (A.n1 == n and A.s0 == n and A.s1 == 1)) and lower.n == m
+          and upper.s == 1 and lower.s == 1 and cnp.PyArray_DIM(sense_array, 0) == m
+          and cnp.PyArray_IS_C_CONTIGUOUS(sense_array),
+          "daqp_solve: H (n, n), f (n,), A (m, n), upper, lower, sense (m,), C-ordered")
+    x_, lam_ = _new(cnp.NPY_DOUBLE, n), np.zeros(m)  # DAQP leaves them unset when it fails
+    cdef DaqpProblem problem
+    problem.n, problem.m, problem.ms = n, m, 0
+    problem.H, problem.f = H.p, f.p
+    problem.A = A.p if m else NULL
+    problem.bupper = upper.p if m else NULL
+    problem.blower = lower.p if m else NULL
+    problem.sense = <int*>cnp.PyArray_DATA(sense_array) if m else NULL
+    problem.break_points, problem.nh, problem.problem_type = NULL, 0, 0
+    cdef DaqpSettings settings = _defaults
+    settings.primal_tol = primal_tol
+    cdef DaqpResult result
+    result.x, result.lam = dp(x_), (dp(lam_) if m else NULL)
+    result.fval = result.soft_slack = result.solve_time = result.setup_time = 0.0
+    result.exitflag = result.iter = result.nodes = 0
+    with nogil:
+        _quadprog(&result, &problem, &settings)
+    return x_, lam_, result.exitflag
+
+
 def bounded(x_, double bound):
     cdef F1 x = f1(x_)
     cdef Py_ssize_t i

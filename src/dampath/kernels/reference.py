@@ -235,6 +235,24 @@ def violations(G: np.ndarray, h: np.ndarray, x: np.ndarray, skip: np.ndarray) ->
     return missed[np.argsort(-excess[missed], kind="stable")]
 
 
+def daqp_solve(
+    H: np.ndarray,
+    f: np.ndarray,
+    A: np.ndarray,
+    upper: np.ndarray,
+    lower: np.ndarray,
+    sense: np.ndarray,
+    primal_tol: float,
+) -> tuple[np.ndarray, np.ndarray, int]:
+    """DAQP on ``min 1/2 x^T H x + f^T x s.t. lower <= A x <= upper`` (rows of ``sense``, as
+    :func:`daqp_rows` gives them), every setting DAQP's default but ``primal_tol``: x,
+    the multipliers of the rows and DAQP's exit flag (1: solved)."""
+    import daqp
+
+    x, _, exitflag, info = daqp.solve(H, f, A, upper, lower, sense, primal_tol=primal_tol)
+    return x, info["lam"], int(exitflag)
+
+
 def bounded(x: np.ndarray, bound: float) -> bool:
     """Whether every entry of ``x`` (1-D) is finite and at most ``bound`` in magnitude."""
     return bool(np.isfinite(x).all() and np.abs(x).max(initial=0.0) <= bound)

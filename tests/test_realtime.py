@@ -1,0 +1,54 @@
+"""What a real-time loop may ask of the Python process: the tick makes no reference cycles,
+so the cyclic garbage collector can stay paused (dampath.realtime)."""
+
+from __future__ import annotations
+
+import gc
+
+import pytest
+
+from conftest import CONFIGS
+from dampath.realtime import gc_paused
+from dampath.scenario import Scenario, make_solver, optimal_start
+
+
+@pytest.mark.parametrize("method", ["qp", "working-set"])
+def test_a_tick_leaves_nothing_for_the_cyclic_collector(method):
+    """Ticks along the demo's path with the collector off: a collection afterwards finds no
+    unreachable object, so no pass of the collector is needed while the loop runs."""
+    scenario = Scenario.from_yaml(CONFIGS / "nozzle_dam.yaml")
+    solver = make_solver(scenario, method)
+    qp, ws = make_solver(scenario, "qp"), make_solver(scenario, "working-set")
+    start = optimal_start(scenario, qp, ws)
+    solver.reset(start.working_set)
+    q = start.q.copy()
+    pose, twist = scenario.path.at(0.0)
+    solver.step(q, twist, scenario.dt, target=pose)  # first tick: lazy set-up done
+    gc.collect()
+    gc.disable()
+    try:
+        for k in range(200):
+            pose, twist = scenario.path.at(k * scenario.dt)
+            result = solver.step(q, twist, scenario.dt, target=pose)
+            q = q + scenario.dt * result.qdot
+        del result
+        assert gc.collect() == 0
+    finally:
+        gc.enable()
+
+
+def test_gc_paused_pauses_and_restores():
+    assert gc.isenabled()
+    with gc_paused():
+        assert not gc.isenabled() and gc.get_freeze_count() > 0
+        cycle: list = []
+        cycle.append(cycle)  # garbage only a collection finds
+        del cycle
+    assert gc.isenabled() and gc.get_freeze_count() == 0
+    gc.disable()
+    try:
+        with gc_paused():
+            pass
+        assert not gc.isenabled()  # left as it was
+    finally:
+        gc.enable()
