@@ -279,7 +279,7 @@ def test_a_backend_that_raises_gives_a_status_not_a_traceback(solvers, monkeypat
     def broken(*args, **kwargs):
         raise RuntimeError("backend failure")
 
-    monkeypatch.setattr(dampath.qp.daqp, "solve", broken)
+    monkeypatch.setattr(dampath.qp.kernels, "daqp_solve", broken)  # DAQP, from C or not
     result = solver.step(solver.robot.neutral(), np.zeros(6), 1e-3)
     assert result.status is StepStatus.INFEASIBLE and np.array_equal(result.qdot, np.zeros(8))
 
