@@ -497,3 +497,16 @@ def test_daqp_from_c_is_daqp_solve(seed, k, warm):
     assert got[2] == want[2]
     if got[2] >= 1:  # solved (else DAQP leaves its answer unset)
         assert np.array_equal(got[0], want[0]) and np.array_equal(got[1], want[1])
+
+
+@settings(max_examples=50, deadline=None)
+@given(seeds, st.integers(0, 10))
+def test_bound_rows_as_the_reference(seed, k):
+    rng = np.random.default_rng(seed)
+    q, index = rng.normal(size=8), rng.integers(0, 8, size=k)
+    sign, bound = rng.choice([-1.0, 1.0], size=k), rng.normal(size=k)
+    got, want = (
+        native.bound_rows(q, index, sign, bound, -500.0),
+        reference.bound_rows(q, index, sign, bound, -500.0),
+    )
+    assert np.array_equal(got[0], want[0]) and np.array_equal(got[1], want[1])

@@ -145,11 +145,12 @@ class JointLimits:
 
     def values(self, q: np.ndarray) -> np.ndarray:
         """R_i(q) in id order (rad or m; <= 0 inside the limits)."""
-        return self.sign * (q[self.index] - self.bound)
+        return kernels.bound_rows(q, self.index, self.sign, self.bound, 0.0)[1]
 
     def rows(self, state: TickState, dt: float) -> Rows:
-        t, value = self._template, self.values(state.q)
-        return Rows(t.ids, t.names, t.G, (-self.gain / dt) * value, value, t.gain, t.family)
+        t = self._template
+        h, value = kernels.bound_rows(state.q, self.index, self.sign, self.bound, -self.gain / dt)
+        return Rows(t.ids, t.names, t.G, h, value, t.gain, t.family)
 
 
 class VelocityLimits:

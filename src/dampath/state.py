@@ -119,9 +119,9 @@ class TickState:
         return kernels.point_rows(
             self.J,
             self.support,
-            np.asarray(joints, dtype=np.int64),
-            np.ascontiguousarray(points, dtype=float),
-            np.ascontiguousarray(directions, dtype=float),
+            np.asarray(joints, dtype=np.int64),  # the kernels take any strides
+            np.asarray(points, dtype=float),
+            np.asarray(directions, dtype=float),
         )
 
     def point_jacobians(self, joints: np.ndarray, points: np.ndarray) -> np.ndarray:

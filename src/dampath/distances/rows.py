@@ -34,9 +34,9 @@ def contact_rows(
     return kernels.pair_rows(
         state.J,
         state.support,
-        np.asarray(body_joints, dtype=np.int64),
-        np.ascontiguousarray(body_points, dtype=float),
+        np.asarray(body_joints, dtype=np.int64),  # the kernels take any strides
+        np.asarray(body_points, dtype=float),
         np.asarray(other_joints, dtype=np.int64),
-        np.ascontiguousarray(other_points, dtype=float),
-        np.ascontiguousarray(normals, dtype=float),
+        np.asarray(other_points, dtype=float),
+        np.asarray(normals, dtype=float),
     )

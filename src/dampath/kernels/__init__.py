@@ -41,6 +41,7 @@ summary = implementation.summary
 body_poses = implementation.body_poses
 finite = implementation.finite
 bounded = implementation.bounded
+bound_rows = implementation.bound_rows
 daqp_solve = implementation.daqp_solve
 equality = implementation.equality
 violations = implementation.violations
@@ -58,6 +59,7 @@ __all__ = [
     "Records",
     "above",
     "body_poses",
+    "bound_rows",
     "bounded",
     "daqp_rows",
     "daqp_solve",

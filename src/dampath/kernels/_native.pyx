@@ -761,6 +761,20 @@ def daqp_solve(H_, f_, A_, upper_, lower_, sense_, double primal_tol):
     return x_, lam_, result.exitflag
 
 
+def bound_rows(q_, index_, sign_, bound_, double scale):
+    cdef F1 q = f1(q_), sign = f1(sign_), bound = f1(bound_)
+    cdef I1 index = i1(index_)
+    cdef Py_ssize_t k = index.n, i
+    _need(sign.n == k and bound.n == k, "bound_rows: index, sign and bound do not fit")
+    h_, value_ = _new(cnp.NPY_DOUBLE, k), _new(cnp.NPY_DOUBLE, k)
+    cdef double* h = dp(h_)
+    cdef double* value = dp(value_)
+    for i in range(k):
+        value[i] = at1(sign, i) * (at1(q, ix(index, i)) - at1(bound, i))
+        h[i] = scale * value[i]
+    return h_, value_
+
+
 def bounded(x_, double bound):
     cdef F1 x = f1(x_)
     cdef Py_ssize_t i

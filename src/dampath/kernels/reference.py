@@ -253,6 +253,15 @@ def daqp_solve(
     return x, info["lam"], int(exitflag)
 
 
+def bound_rows(
+    q: np.ndarray, index: np.ndarray, sign: np.ndarray, bound: np.ndarray, scale: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Rows of bounds on coordinates of ``q``: R = sign (q[index] - bound) (k,) and h =
+    scale R (``scale = -gain / dt``)."""
+    value = sign * (q[index] - bound)
+    return scale * value, value
+
+
 def bounded(x: np.ndarray, bound: float) -> bool:
     """Whether every entry of ``x`` (1-D) is finite and at most ``bound`` in magnitude."""
     return bool(np.isfinite(x).all() and np.abs(x).max(initial=0.0) <= bound)
