@@ -38,7 +38,8 @@ def coal_extension() -> Extension | None:
     return Extension(
         "dampath.distances._coal",
         ["src/dampath/distances/_coal.pyx"],
-        include_dirs=[str(include), str(eigen), "src/dampath/distances"],
+        include_dirs=[str(include), str(eigen), "src/dampath/distances", numpy.get_include()],
+        define_macros=[("NPY_NO_DEPRECATED_API", "NPY_1_7_API_VERSION")],
         library_dirs=[str(library)],
         runtime_library_dirs=[str(library)],
         libraries=["coal"],

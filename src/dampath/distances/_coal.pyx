@@ -6,6 +6,10 @@ module was built against."""
 
 import numpy as np
 
+cimport numpy as cnp
+
+cnp.import_array()
+
 cdef extern from "coal/config.hh":
     const char* COAL_VERSION
 
@@ -55,21 +59,42 @@ cdef class Pairs:
     def pair(self, int first, int second, double gjk_tolerance) -> None:
         self.core.add_pair(first, second, gjk_tolerance)
 
-    def measure(self, const double[:, :, ::1] poses, const long[::1] pairs):
-        """Distances (k,) of ``pairs`` with the first shapes at ``poses`` (B, 4, 4)."""
-        out = np.empty(pairs.shape[0])
-        cdef double[::1] view = out
-        if pairs.shape[0]:
-            self.core.measure(&poses[0, 0, 0], poses.shape[0], &pairs[0], pairs.shape[0],
-                              &view[0])
+    def measure(self, poses, pairs):
+        """Distances (k,) of ``pairs`` (int64 (k,)) with the first shapes at ``poses``
+        (B, 4, 4), both C-ordered (arrays by pointer: a memoryview costs ~120 ns)."""
+        cdef cnp.ndarray P = _checked(poses, cnp.NPY_DOUBLE, 3)
+        cdef cnp.ndarray I = _checked(pairs, cnp.NPY_INT64, 1)
+        if cnp.PyArray_DIM(P, 1) != 4 or cnp.PyArray_DIM(P, 2) != 4:
+            raise ValueError(f"poses must be (B, 4, 4), got {poses.shape}")
+        cdef Py_ssize_t k = cnp.PyArray_DIM(I, 0)
+        out = np.empty(k)
+        if k:
+            self.core.measure(<double*>cnp.PyArray_DATA(P), cnp.PyArray_DIM(P, 0),
+                              <long*>cnp.PyArray_DATA(I), k,
+                              <double*>cnp.PyArray_DATA(<cnp.ndarray>out))
         return out
 
-    def witnesses(self, const long[::1] pairs):
-        """Of measured ``pairs``: the nearest points on the first shapes (k, 3), those on the
-        second (the first plus distance times normal) (k, 3) and the normals (k, 3)."""
-        k = pairs.shape[0]
+    def witnesses(self, pairs):
+        """Of measured ``pairs`` (int64 (k,), C-ordered): the nearest points on the first
+        shapes (k, 3), those on the second (the first plus distance times normal) (k, 3)
+        and the normals (k, 3)."""
+        cdef cnp.ndarray I = _checked(pairs, cnp.NPY_INT64, 1)
+        cdef Py_ssize_t k = cnp.PyArray_DIM(I, 0)
         point, other, normal = np.empty((k, 3)), np.empty((k, 3)), np.empty((k, 3))
-        cdef double[:, ::1] p = point, o = other, n = normal
         if k:
-            self.core.witnesses(&pairs[0], k, &p[0, 0], &o[0, 0], &n[0, 0])
+            self.core.witnesses(<long*>cnp.PyArray_DATA(I), k,
+                                <double*>cnp.PyArray_DATA(<cnp.ndarray>point),
+                                <double*>cnp.PyArray_DATA(<cnp.ndarray>other),
+                                <double*>cnp.PyArray_DATA(<cnp.ndarray>normal))
         return point, other, normal
+
+
+cdef cnp.ndarray _checked(object a, int kind, int ndim):
+    """``a`` as a C-ordered array of type ``kind`` with ``ndim`` dimensions, or TypeError."""
+    if not cnp.PyArray_Check(a) or cnp.PyArray_TYPE(<cnp.ndarray>a) != kind \
+            or cnp.PyArray_NDIM(<cnp.ndarray>a) != ndim \
+            or not cnp.PyArray_IS_C_CONTIGUOUS(<cnp.ndarray>a):
+        raise TypeError(f"a C-ordered {ndim}-d array of {np.dtype(cnp.PyArray_DescrFromType(kind))}"
+                        f" is needed, got {type(a).__name__} {getattr(a, 'dtype', '')} "
+                        f"{getattr(a, 'shape', '')}")
+    return <cnp.ndarray>a

@@ -252,11 +252,5 @@ class DistanceEngine:
         normal: np.ndarray,
     ) -> np.ndarray:
         """dd/dq (k, n) of the contact collision pairs."""
-        return contact_rows(
-            state,
-            self._pair_joints[0, contacts],
-            p_body,
-            self._pair_joints[1, contacts],
-            p_other,
-            normal,
-        )
+        joints = self._pair_joints[:, contacts]  # (2, k): the body's, the other side's
+        return contact_rows(state, joints[0], p_body, joints[1], p_other, normal)

@@ -31,12 +31,6 @@ def contact_rows(
 ) -> np.ndarray:
     """dd/dq (k, n) of k contacts, ``n^T (J_other(p_other) - J_body(p_body))``: a fixed
     solid's joint is 0 (the world), which no joint velocity moves, so its term is zero."""
-    return kernels.pair_rows(
-        state.J,
-        state.support,
-        np.asarray(body_joints, dtype=np.int64),  # the kernels take any strides
-        np.asarray(body_points, dtype=float),
-        np.asarray(other_joints, dtype=np.int64),
-        np.asarray(other_points, dtype=float),
-        np.asarray(normals, dtype=float),
+    return kernels.pair_rows(  # arrays of int64 and float64, any strides
+        state.J, state.support, body_joints, body_points, other_joints, other_points, normals
     )
