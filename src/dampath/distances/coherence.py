@@ -83,11 +83,12 @@ class Coherence:
         near: np.ndarray | bool,
     ) -> None:
         """Record a look at ``pairs`` (indices), the bodies at the given poses."""
-        near_flags = np.full(pairs.size, near) if isinstance(near, bool) else near
+        if isinstance(near, bool):
+            near = (np.ones if near else np.zeros)(pairs.size, dtype=bool)
         kernels.looked(
             pairs,
             np.asarray(lower, dtype=float),
-            near_flags,
+            near,
             self.second,
             self.side_body,
             rotations,

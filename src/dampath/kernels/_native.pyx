@@ -911,20 +911,26 @@ def look(rotations, translations, ends_, body_, outer_, inner_, centres_, radii_
     cdef I1 body = i1(body_), starts = i1(starts_), stops = i1(stops_), groups = i1(groups_)
     cdef F1 outer = f1(outer_), inner = f1(inner_), radii = f1(radii_)
     cdef B1 mark = b1(wanted)
-    cdef Py_ssize_t count = groups.n, a, c
+    cdef Py_ssize_t count = groups.n, a, c, most = 0
     cdef int64_t g
+    for a in range(count):
+        g = ix(groups, a)
+        most = max(most, ix(stops, g) - ix(starts, g))
     lower_out, far_out = _new(cnp.NPY_DOUBLE, count), np.zeros(count, dtype=bool)
+    scratch = _new(cnp.NPY_DOUBLE, most)
     cdef double* best_lower = dp(lower_out)
+    cdef double* lows = dp(scratch)  # the lower bounds of a group's pairs
     cdef unsigned char* far = bp(far_out)
     cdef double lo, up, best_up
     for a in range(count):
         g = ix(groups, a)
         best_lower[a] = INFINITY
         best_up = INFINITY
-        for c in range(ix(starts, g), ix(stops, g)):  # first pass: the group's best bounds
+        for c in range(ix(starts, g), ix(stops, g)):  # the group's bounds, its best ones
             lo, up = _bounds(R, T, ends, ix(body, c), at1(outer, c), at1(inner, c),
                              at2(centres, c, 0), at2(centres, c, 1), at2(centres, c, 2),
                              at1(radii, c))
+            lows[c - ix(starts, g)] = lo
             if lo < best_lower[a]:
                 best_lower[a] = lo
             if up < best_up:
@@ -932,11 +938,8 @@ def look(rotations, translations, ends_, body_, outer_, inner_, centres_, radii_
         if best_lower[a] > detection + margin:
             far[a] = 1
             continue
-        for c in range(ix(starts, g), ix(stops, g)):  # second pass: the candidates
-            lo, up = _bounds(R, T, ends, ix(body, c), at1(outer, c), at1(inner, c),
-                             at2(centres, c, 0), at2(centres, c, 1), at2(centres, c, 2),
-                             at1(radii, c))
-            if lo <= best_up + band + margin:
+        for c in range(ix(starts, g), ix(stops, g)):  # the candidates
+            if lows[c - ix(starts, g)] <= best_up + band + margin:
                 mark.p[c * mark.s] = 1
     return lower_out, far_out
 
