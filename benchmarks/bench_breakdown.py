@@ -18,11 +18,10 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-import daqp
 import numpy as np
 import pinocchio as pin
 
-from dampath import benchmark
+from dampath import benchmark, kernels
 from dampath.distances.narrow_phase import CoalNarrowPhase
 from dampath.qp import SOLVER_SETTINGS, VelocityIK, daqp_arrays, tick_qp
 from dampath.result import StepResult
@@ -59,7 +58,9 @@ class Parts:
             raise RuntimeError("the breakdown needs the C++ narrow phase (make builds it)")
         self.model, self.data = qp.robot.model, qp.robot.model.createData()
         self.coal = CoalNarrowPhase(engine.geometry, engine.n_bodies, engine.pairs).core
-        self.placements = [self.data.oMi[j] for j in range(self.model.njoints)]
+        placements = [self.data.oMi[j] for j in range(self.model.njoints)]  # as the state
+        self.rotations = [p.rotation for p in placements]
+        self.translations = [p.translation for p in placements]
 
     def calls(self, q: np.ndarray, poses: np.ndarray, measured: np.ndarray, result: StepResult):
         """The parts of the tick ``result`` at ``q`` (the bodies at ``poses``, the collision
@@ -74,8 +75,8 @@ class Parts:
             ),
             NATIVE[1]: lambda: core.measure(poses, measured),
             NATIVE[2]: lambda: core.witnesses(contacts),
-            NATIVE[3]: lambda: daqp.solve(*qp, **SOLVER_SETTINGS["daqp"]),
-            READS[0]: lambda: np.array([m.homogeneous for m in self.placements]),
+            NATIVE[3]: lambda: kernels.daqp_solve(*qp, SOLVER_SETTINGS["daqp"]["primal_tol"]),
+            READS[0]: lambda: kernels.homogeneous(self.rotations, self.translations),
         }
 
 

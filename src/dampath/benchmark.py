@@ -31,7 +31,6 @@ from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
 import coal
-import daqp
 import numpy as np
 import pinocchio as pin
 import qpsolvers
@@ -114,7 +113,7 @@ class NativeFloor:
         elif self.gdata is not None:
             pin.updateGeometryPlacements(self.model, self.data, engine.geometry, self.gdata)
             pin.computeDistances(engine.geometry, self.gdata)
-        daqp.solve(*arrays, **SOLVER_SETTINGS["daqp"])
+        kernels.daqp_solve(*arrays, SOLVER_SETTINGS["daqp"]["primal_tol"])  # as the tick
         return time.perf_counter() - start
 
 
@@ -192,6 +191,7 @@ def measure(scenario: Scenario, ticks: int, block: int = 200, cold: int = 3) -> 
         "block": block,
         "rate_hz": scenario.config.rate_hz,
         "native_kernels": kernels.NATIVE,
+        "daqp_from_c": kernels.NATIVE and kernels.implementation.daqp_bound(),
         "machine": machine(),
         "versions": versions(),
         "rows": rows(samples, phases),
@@ -310,10 +310,11 @@ def markdown(result: dict) -> str:
     """The generated table of ``benchmarks/README.md``, with the machine and versions."""
     m, v = result["machine"], result["versions"]
     kernels_used = "native" if result["native_kernels"] else "numpy reference"
+    daqp_call = "from C" if result.get("daqp_from_c") else "through daqp.solve"
     lines = [
         f"Machine: {m['cpu']}, {m['cores']} cores, {m['system']}, Python {m['python']}.",
         "Versions: " + ", ".join(f"{k} {val}" for k, val in v.items() if val) + ".",
-        f"Kernels: {kernels_used}. {result['ticks']} consecutive states at "
+        f"Kernels: {kernels_used}; DAQP {daqp_call}. {result['ticks']} consecutive states at "
         f"{result['rate_hz']:g} Hz.",
         "Times in us; phases are the medians of dampath's own timings.",
         "",
