@@ -88,3 +88,14 @@ def test_after_reset_a_solver_answers_as_a_new_one_bit_for_bit(method):
         )
         assert np.array_equal(a.qdot, b.qdot) and a.active_names == b.active_names, k
         qa, qb = qa + scenario.dt * a.qdot, qb + scenario.dt * b.qdot
+
+
+@pytest.mark.parametrize("method", [VelocityIK, WorkingSetIK])
+def test_a_ticks_records_are_slotted(kaerot, method):
+    """The records a tick builds (rows, problem, distances, result) hold their fields and
+    nothing else: a misspelt attribute is an error, not a silent new field."""
+    result = method(kaerot).step(kaerot.neutral(), np.zeros(6), 1e-3)
+    for record in (result, result.problem, result.problem.rows):
+        assert not hasattr(record, "__dict__")
+        with pytest.raises(AttributeError):
+            record.qdto = 0.0  # noqa: B018 -- the misspelling is the point

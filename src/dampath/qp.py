@@ -15,9 +15,10 @@ Multipliers follow qpsolvers' convention, ``M x + c + J^T y + G^T z = 0`` with `
 quadprog's own (``iact``) with quadprog, and ``{i : z_i > solver.active_tolerance}`` with the
 other backends, which do not report one through qpsolvers.
 
-DAQP, the default, is called directly (qpsolvers stays the route to every other backend):
-its rows are ``[G; J]`` with the task as equalities, and it starts from the previous tick's
-active rows (the paper's W(k-1)), which it is given as its initial working set.
+DAQP, the default, is called directly, from C (:func:`dampath.kernels.daqp_solve`;
+qpsolvers stays the route to every other backend): its rows are ``[G; J]`` with the task as
+equalities, and it starts from the previous tick's active rows (the paper's W(k-1)), which
+it is given as its initial working set.
 """
 
 from __future__ import annotations

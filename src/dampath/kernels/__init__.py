@@ -1,5 +1,8 @@
-"""The tick's numeric kernels: point rows and contact rows, the terms of eq. (17), the
-coherence bound, the broad phase's looks, the nearest solid of each monitored pair.
+"""The tick's numeric kernels: the joints' poses, point, contact and frame rows, the terms
+of eq. (17), the coherence bound, the broad phase's looks, the summary of a measurement,
+the limits' rows, DAQP's rows and DAQP itself, the working set's KKT solve, the checks of
+inputs and answers: every per-tick loop and every small array operation a tick makes, so
+that a tick is a few dozen calls into compiled code.
 
 ``NATIVE`` says which implementation runs: the compiled one (``_native``, built with the
 package) or the numpy reference (``reference``), which is the specification the native one
