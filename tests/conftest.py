@@ -194,23 +194,26 @@ TICKS = """
 import json, sys, numpy as np
 from dampath.scenario import Scenario, make_solver
 scenario = Scenario.from_yaml(sys.argv[1])
-qp = make_solver(scenario, "qp")
-print(type(qp.engine.narrow).__name__, file=sys.stderr)
+solver = make_solver(scenario, sys.argv[4])
+solver.reset(json.loads(sys.argv[5]))
+print(type(solver.engine.narrow).__name__, file=sys.stderr)
 q = np.array(json.loads(sys.argv[2]))
 out = []
 for k in range(int(sys.argv[3])):
     pose, twist = scenario.path.at(k * scenario.dt)
-    result = qp.step(q, twist, scenario.dt, target=pose)
+    result = solver.step(q, twist, scenario.dt, target=pose)
     out.append([result.qdot.tolist(), result.active_names])
     q = q + scenario.dt * result.qdot
 print(json.dumps(out))
 """
 
 
-def ticks_in_a_process(variable: str, value: str, ticks: int) -> tuple[list, str]:
-    """The demo path's first ``ticks`` QP ticks from START, in a fresh process with the
-    environment ``variable=value``: per tick [qdot, active names]; and the class of the
-    narrow phase it ran."""
+def ticks_in_a_process(
+    variable: str, value: str, ticks: int, method: str = "qp"
+) -> tuple[list, str]:
+    """The demo path's first ``ticks`` ticks of ``method`` from START, in a fresh process
+    with the environment ``variable=value``: per tick [qdot, active names]; and the class of
+    the narrow phase it ran."""
     scenario = dampath.Scenario.from_yaml(CONFIGS / "nozzle_dam.yaml")
     from dampath.scenario import make_solver, optimal_start
 
@@ -219,7 +222,13 @@ def ticks_in_a_process(variable: str, value: str, ticks: int) -> tuple[list, str
     )
     args = [sys.executable, "-c", TICKS, str(CONFIGS / "nozzle_dam.yaml")]
     done = subprocess.run(
-        [*args, json.dumps(start.q.tolist()), str(ticks)],
+        [
+            *args,
+            json.dumps(start.q.tolist()),
+            str(ticks),
+            method,
+            json.dumps(sorted(start.working_set)),
+        ],
         capture_output=True,
         text=True,
         env={**os.environ, variable: value},

@@ -163,8 +163,11 @@ def test_fast_path_equals_the_reference_at_random_states(scene, kaerot, rng):
 
 
 @pytest.mark.skipif(not dampath.kernels.NATIVE, reason="the native kernels are not built")
-def test_native_and_reference_kernels_give_the_same_ticks():
-    runs = [ticks_in_a_process("DAMPATH_KERNELS", k, 300)[0] for k in ("native", "reference")]
+@pytest.mark.parametrize("method", ["qp", "working-set"])
+def test_native_and_reference_kernels_give_the_same_ticks(method):
+    runs = [
+        ticks_in_a_process("DAMPATH_KERNELS", k, 300, method)[0] for k in ("native", "reference")
+    ]
     for (qdot_a, names_a), (qdot_b, names_b) in zip(*runs, strict=True):
         assert names_a == names_b
         assert np.allclose(qdot_a, qdot_b, atol=1e-9)
