@@ -125,7 +125,8 @@ class VelocityIK(IKSolver):
             return result_of(problem, np.zeros(n), empty, zeros, np.zeros(m), StepStatus.INFEASIBLE)
         x, z, y, active = found
         result = result_of(problem, x[:n], active, z, y, status)
-        self._previous = np.sort(result.active)
+        self._previous = result.active.copy()
+        self._previous.sort()  # the method: np.sort's wrapper costs more than the sort
         return result
 
     def _attempt(self, qp: QP) -> Found | None:
