@@ -54,42 +54,50 @@ cdef cnp.ndarray _array(object a, int kind, int ndim):
     return x
 
 
+cdef void* _view(object a, int kind, int ndim, Py_ssize_t* n, Py_ssize_t* s,
+                 Py_ssize_t item) except? NULL:
+    """The data of ``a`` (:func:`_array`), its shape into ``n`` and its strides in items of
+    ``item`` bytes into ``s``."""
+    cdef cnp.ndarray x = _array(a, kind, ndim)
+    cdef int i
+    for i in range(ndim):
+        n[i], s[i] = cnp.PyArray_DIM(x, i), cnp.PyArray_STRIDE(x, i) // item
+    return cnp.PyArray_DATA(x)
+
+
 cdef inline F1 f1(object a) except *:
-    cdef cnp.ndarray x = _array(a, cnp.NPY_DOUBLE, 1)
     cdef F1 v
-    v.p, v.n, v.s = <double*>cnp.PyArray_DATA(x), cnp.PyArray_DIM(x, 0), cnp.PyArray_STRIDE(x, 0) // 8
+    v.p = <double*>_view(a, cnp.NPY_DOUBLE, 1, &v.n, &v.s, 8)
     return v
 
 
 cdef inline F2 f2(object a) except *:
-    cdef cnp.ndarray x = _array(a, cnp.NPY_DOUBLE, 2)
     cdef F2 v
-    v.p, v.n0, v.n1 = <double*>cnp.PyArray_DATA(x), cnp.PyArray_DIM(x, 0), cnp.PyArray_DIM(x, 1)
-    v.s0, v.s1 = cnp.PyArray_STRIDE(x, 0) // 8, cnp.PyArray_STRIDE(x, 1) // 8
+    cdef Py_ssize_t n[2]
+    cdef Py_ssize_t s[2]
+    v.p = <double*>_view(a, cnp.NPY_DOUBLE, 2, n, s, 8)
+    v.n0, v.n1, v.s0, v.s1 = n[0], n[1], s[0], s[1]
     return v
 
 
 cdef inline F3 f3(object a) except *:
-    cdef cnp.ndarray x = _array(a, cnp.NPY_DOUBLE, 3)
     cdef F3 v
-    v.p = <double*>cnp.PyArray_DATA(x)
-    v.n0, v.n1, v.n2 = cnp.PyArray_DIM(x, 0), cnp.PyArray_DIM(x, 1), cnp.PyArray_DIM(x, 2)
-    v.s0, v.s1 = cnp.PyArray_STRIDE(x, 0) // 8, cnp.PyArray_STRIDE(x, 1) // 8
-    v.s2 = cnp.PyArray_STRIDE(x, 2) // 8
+    cdef Py_ssize_t n[3]
+    cdef Py_ssize_t s[3]
+    v.p = <double*>_view(a, cnp.NPY_DOUBLE, 3, n, s, 8)
+    v.n0, v.n1, v.n2, v.s0, v.s1, v.s2 = n[0], n[1], n[2], s[0], s[1], s[2]
     return v
 
 
 cdef inline I1 i1(object a) except *:
-    cdef cnp.ndarray x = _array(a, cnp.NPY_INT64, 1)
     cdef I1 v
-    v.p, v.n, v.s = <int64_t*>cnp.PyArray_DATA(x), cnp.PyArray_DIM(x, 0), cnp.PyArray_STRIDE(x, 0) // 8
+    v.p = <int64_t*>_view(a, cnp.NPY_INT64, 1, &v.n, &v.s, 8)
     return v
 
 
 cdef inline B1 b1(object a) except *:
-    cdef cnp.ndarray x = _array(a, cnp.NPY_BOOL, 1)
     cdef B1 v
-    v.p, v.n, v.s = <unsigned char*>cnp.PyArray_DATA(x), cnp.PyArray_DIM(x, 0), cnp.PyArray_STRIDE(x, 0)
+    v.p = <unsigned char*>_view(a, cnp.NPY_BOOL, 1, &v.n, &v.s, 1)
     return v
 
 
