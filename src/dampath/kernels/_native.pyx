@@ -148,6 +148,24 @@ cdef inline double _row(F2 J, F2 support, Py_ssize_t joint, double px, double py
             + cx * at2(J, 3, c) + cy * at2(J, 4, c) + cz * at2(J, 5, c)) * at2(support, joint, c)
 
 
+cdef inline double _excess(F2 A, F1 x, F1 b, Py_ssize_t i) noexcept nogil:
+    """Row i of A x - b."""
+    cdef double acc = -at1(b, i)
+    cdef Py_ssize_t c
+    for c in range(A.n1):
+        acc += at2(A, i, c) * at1(x, c)
+    return acc
+
+
+cdef inline bint _within(F1 x, double bound) noexcept nogil:
+    """Whether every entry of x is finite and at most ``bound`` in magnitude."""
+    cdef Py_ssize_t i
+    for i in range(x.n):
+        if not (at1(x, i) - at1(x, i) == 0.0 and -bound <= at1(x, i) <= bound):
+            return False
+    return True
+
+
 def point_rows(J_, support_, joints_, points_, directions_):
     cdef F2 J = f2(J_), support = f2(support_), points = f2(points_), directions = f2(directions_)
     cdef I1 joints = i1(joints_)
@@ -308,12 +326,9 @@ def finite(c_, G_, h_):
     cdef F1 c = f1(c_), h = f1(h_)
     cdef F2 G = f2(G_)
     cdef Py_ssize_t i, j
-    for i in range(c.n):
-        if not (at1(c, i) - at1(c, i) == 0.0):
-            return False
+    if not (_within(c, INFINITY) and _within(h, INFINITY)):
+        return False
     for i in range(G.n0):
-        if not (at1(h, i) - at1(h, i) == 0.0):
-            return False
         for j in range(G.n1):
             if not (at2(G, i, j) - at2(G, i, j) == 0.0):
                 return False
@@ -371,13 +386,11 @@ def above(x_, double threshold):
 def residual_norm(A_, x_, b_):
     cdef F2 A = f2(A_)
     cdef F1 x = f1(x_), b = f1(b_)
-    cdef Py_ssize_t i, c
+    cdef Py_ssize_t i
     cdef double acc, total = 0.0
     _need(A.n0 == b.n and A.n1 == x.n, "residual_norm: A, x and b do not fit")
     for i in range(A.n0):
-        acc = -at1(b, i)
-        for c in range(A.n1):
-            acc += at2(A, i, c) * at1(x, c)
+        acc = _excess(A, x, b, i)
         total += acc * acc
     return sqrt(total)
 
@@ -626,17 +639,13 @@ def violations(G_, h_, x_, skip_):
     cdef F2 G = f2(G_)
     cdef F1 h = f1(h_), x = f1(x_)
     cdef I1 skip = i1(skip_)
-    cdef Py_ssize_t k = G.n0, i, c, n = 0, j
+    cdef Py_ssize_t k = G.n0, i, n = 0, j
     _need(h.n == k and G.n1 == x.n, "violations: G, h and x do not fit")
     excess_, order_ = _new(cnp.NPY_DOUBLE, k), _new(cnp.NPY_INT64, k)
     cdef double* excess = dp(excess_)
     cdef int64_t* order = lp(order_)
-    cdef double acc
     for i in range(k):
-        acc = -at1(h, i)
-        for c in range(x.n):
-            acc += at2(G, i, c) * at1(x, c)
-        excess[i] = acc
+        excess[i] = _excess(G, x, h, i)
     for i in range(skip.n):
         excess[ix(skip, i)] = -INFINITY
     for i in range(k):  # missed rows, by decreasing excess (stable: insertion)
@@ -784,12 +793,7 @@ def bound_rows(q_, index_, sign_, bound_, double scale):
 
 
 def bounded(x_, double bound):
-    cdef F1 x = f1(x_)
-    cdef Py_ssize_t i
-    for i in range(x.n):
-        if not (at1(x, i) - at1(x, i) == 0.0 and -bound <= at1(x, i) <= bound):  # finite, within
-            return False
-    return True
+    return _within(f1(x_), bound)
 
 
 def daqp_rows(G_, h_, A_, b_, ids_, previous_):
@@ -1073,23 +1077,17 @@ def pose_fault(const double[:, :] pose, double reach, double orthonormal):
 def misses(G_, h_, A_, b_, x_, double tolerance, double max_speed):
     cdef F2 G = f2(G_), A = f2(A_)
     cdef F1 h = f1(h_), b = f1(b_), x = f1(x_)
-    cdef Py_ssize_t n = x.n, i, c
-    cdef double acc, bound, v
-    for c in range(n):
-        v = at1(x, c)
-        if not (v == v) or v > max_speed or v < -max_speed:  # NaN or too fast
-            return True
+    cdef Py_ssize_t i
+    cdef double acc, bound
+    if not _within(x, max_speed):  # not finite or too fast
+        return True
     for i in range(G.n0):
-        acc = -at1(h, i)
-        for c in range(n):
-            acc += at2(G, i, c) * at1(x, c)
+        acc = _excess(G, x, h, i)
         bound = tolerance * (1.0 + (at1(h, i) if at1(h, i) >= 0.0 else -at1(h, i)))
         if not acc <= bound:
             return True
     for i in range(A.n0):
-        acc = -at1(b, i)
-        for c in range(n):
-            acc += at2(A, i, c) * at1(x, c)
+        acc = _excess(A, x, b, i)
         bound = tolerance * (1.0 + (at1(b, i) if at1(b, i) >= 0.0 else -at1(b, i)))
         if not (acc <= bound and -acc <= bound):
             return True

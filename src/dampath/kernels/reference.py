@@ -114,7 +114,7 @@ def group_minima(group: np.ndarray, values: np.ndarray, groups: int) -> np.ndarr
 def finite(c: np.ndarray, G: np.ndarray, h: np.ndarray) -> bool:
     """Whether a problem's gradient ``c`` (n,), rows ``G`` (k, n) and ``h`` (k,) are all
     finite."""
-    return bool(np.isfinite(c).all() and np.isfinite(G).all() and np.isfinite(h).all())
+    return bounded(c, np.inf) and bounded(h, np.inf) and bool(np.isfinite(G).all())
 
 
 def distance_rows(
@@ -391,7 +391,7 @@ def misses(
 ) -> bool:
     """Whether ``x`` is not an answer of ``G x <= h, A x = b``: not finite, a component
     beyond ``max_speed``, or a row missed by more than ``tolerance (1 + |rhs|)``."""
-    if not np.isfinite(x).all() or np.abs(x).max(initial=0.0) > max_speed:
+    if not bounded(x, max_speed):
         return True
     if not np.all(G @ x - h <= tolerance * (1.0 + np.abs(h))):
         return True
