@@ -401,15 +401,71 @@ def test_pairs_of_and_looked_as_the_reference(seed, groups):
     assert all(np.array_equal(a, b) for a, b in zip(*written, strict=True))
 
 
-@settings(max_examples=50, deadline=None)
-@given(seeds)
-def test_pose_gap_as_the_reference(seed):
+def rotation_about(axis, angle):
+    """Rodrigues' rotation by ``angle`` (rad) about the unit ``axis``: an independent R."""
+    k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    return np.eye(3) + np.sin(angle) * k + (1.0 - np.cos(angle)) * (k @ k)
+
+
+# angles over the whole range and at both of log3's seams: near 0 (its Taylor series) and
+# near pi (its axis from the diagonal)
+angles = st.one_of(
+    st.floats(0.0, np.pi),
+    st.floats(0.0, 1e-4),
+    st.floats(np.pi - 1e-2, np.pi),
+)
+
+
+@settings(max_examples=200, deadline=None)
+@given(seeds, angles)
+def test_log3_as_pinocchio(seed, angle):
     rng = np.random.default_rng(seed)
-    pose, target = np.eye(4), np.asfortranarray(np.eye(4))  # any layout
+    axis = rng.normal(size=3)
+    axis /= np.linalg.norm(axis)
+    R = np.asfortranarray(rotation_about(axis, angle))  # any layout
+    got = native.log3(R)
+    # the same formulas as Pinocchio's; near pi they amplify rounding by about
+    # 1 / (pi - angle)^2 (acos and theta / sin theta), so the two agree to that
+    tolerance = max(1e-14, min(1e-9, 3e-14 / max(np.pi - angle, 1e-9) ** 2))
+    assert np.allclose(got, reference.log3(R), rtol=0, atol=tolerance)
+    if angle < np.pi - 1e-6:  # away from pi the rotation vector is unique: axis * angle
+        assert np.allclose(got, axis * angle, rtol=0, atol=1e-9)
+    else:  # at pi, +axis and -axis are the same rotation
+        assert min(np.abs(got - axis * angle).max(), np.abs(got + axis * angle).max()) < 1e-6
+
+
+def target_near(rng, pose, angle):
+    """A 4x4 target (column-major: any layout) turned by ``angle`` (rad) from ``pose``."""
+    axis = rng.normal(size=3)
+    target = np.asfortranarray(np.eye(4))
+    target[:3, :3] = rotation_about(axis / np.linalg.norm(axis), angle) @ pose[:3, :3]
+    target[:3, 3] = rng.normal(size=3)
+    return target
+
+
+@settings(max_examples=50, deadline=None)
+@given(seeds, st.booleans(), st.floats(0.0, 3.0))
+def test_pose_error_and_pose_task_as_the_reference(seed, with_target, angle):
+    """Away from log3's seam at pi (turns of at most 3 rad), to rounding."""
+    rng = np.random.default_rng(seed)
+    pose = np.eye(4)
     pose[:3, :3], pose[:3, 3] = rotations(rng, 1)[0], rng.normal(size=3)
-    target[:3, :3], target[:3, 3] = rotations(rng, 1)[0], rng.normal(size=3)
-    (e_a, r_a), (e_b, r_b) = native.pose_gap(pose, target), reference.pose_gap(pose, target)
-    assert np.array_equal(e_a[:3], e_b[:3]) and np.allclose(r_a, r_b, rtol=0, atol=1e-15)
+    target = target_near(rng, pose, angle)
+    error = native.pose_error(pose, target)
+    assert np.allclose(error, reference.pose_error(pose, target), rtol=0, atol=1e-12)
+    J, support = spatial(rng)
+    poses = np.tile(np.eye(4), (9, 1, 1))
+    poses[:, :3, :3], poses[:, :3, 3] = rotations(rng, 9), rng.normal(size=(9, 3))
+    frame = poses[5] @ pose  # the task's frame, at pose on joint 5
+    target = target_near(rng, frame, angle)
+    xdot, gain = rng.normal(size=6), float(rng.uniform(0.0, 10.0))
+    goal = target if with_target else None
+    args = (poses, 5, pose, J, support, xdot, gain, goal)
+    (jac_a, b_a), (jac_b, b_b) = native.pose_task(*args), reference.pose_task(*args)
+    assert np.allclose(jac_a, jac_b, rtol=0, atol=1e-13)
+    assert np.allclose(b_a, b_b, rtol=0, atol=1e-11)
+    expected = xdot + gain * reference.pose_error(frame, target) if with_target else xdot
+    assert np.allclose(b_a, expected, rtol=0, atol=1e-11)  # b from its definition
 
 
 @settings(max_examples=30, deadline=None)

@@ -127,3 +127,21 @@ def test_a_non_finite_objective_is_refused(kaerot):
     ik = VelocityIK(kaerot, objectives=[Broken()])
     with pytest.raises(dampath.NumericalError, match="non-finite gradient"):
         ik.step(kaerot.neutral(), np.zeros(6), 1e-3)
+
+
+@pytest.mark.parametrize(
+    ("gradient", "message"),
+    [
+        (lambda n: np.zeros(1), r"Misshapen.evaluate gave a gradient of shape \(1,\), want \(8,\)"),
+        (lambda n: np.zeros((n, 1)), r"shape \(8, 1\), want \(8,\)"),
+        (lambda n: "no", "must give a number and an array"),
+    ],
+)
+def test_a_misshapen_user_gradient_is_refused_not_broadcast(kaerot, gradient, message):
+    class Misshapen:
+        def evaluate(self, state):
+            return 0.0, gradient(state.robot.n)
+
+    ik = VelocityIK(kaerot, objectives=[Misshapen()])
+    with pytest.raises(dampath.InputError, match=message):
+        ik.step(kaerot.neutral(), np.zeros(6), 1e-3)

@@ -96,8 +96,10 @@ class Rows:
             p, first = kept[0]
             return Rows(p.ids + first, p.names, p.G, p.h, p.value, p.gain, p.family)
         ids, G, h, value, gain = kernels.stack_rows([p for p, _ in kept], [f for _, f in kept])
-        names = sum((p.names for p, _ in kept), ())
-        return Rows(ids, names, G, h, value, gain, sum((p.family for p, _ in kept), ()))
+        names, family = kept[0][0].names, kept[0][0].family
+        for p, _ in kept[1:]:  # a few blocks: + is several times faster than sum()
+            names, family = names + p.names, family + p.family
+        return Rows(ids, names, G, h, value, gain, family)
 
     def index(self, name: str) -> int:
         """Position of the row called ``name``, or InputError."""

@@ -27,7 +27,7 @@ import pinocchio as pin
 
 from dampath import kernels
 from dampath.config import ObjectiveConfig, WeightConfig
-from dampath.errors import ConfigError, RobotModelError
+from dampath.errors import ConfigError, InputError, RobotModelError
 from dampath.robots.robot import Robot
 from dampath.scene import Payload
 from dampath.state import TickState
@@ -105,6 +105,27 @@ class PayloadPotential:
         return kernels.potential(
             state.poses, self.joints, self.local, state.J, state.support, self.count, self.weight
         )
+
+
+class Checked:
+    """A user's ``objective`` whose answers are checked at every call: H a finite number
+    and grad H of shape (n,), else InputError naming it (the built-ins are not wrapped)."""
+
+    def __init__(self, objective: Objective, n: int) -> None:
+        self.objective, self.n = objective, n
+
+    def evaluate(self, state: TickState) -> tuple[float, np.ndarray]:
+        value, grad = self.objective.evaluate(state)
+        what = type(self.objective).__name__
+        try:
+            value, grad = float(value), np.asarray(grad, dtype=float)
+        except (TypeError, ValueError):
+            raise InputError(f"{what}.evaluate must give a number and an array") from None
+        if grad.shape != (self.n,):
+            raise InputError(
+                f"{what}.evaluate gave a gradient of shape {grad.shape}, want ({self.n},)"
+            )
+        return value, grad
 
 
 def paper_objectives(

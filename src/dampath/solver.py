@@ -27,7 +27,7 @@ from dampath.config import IKConfig
 from dampath.distances import DistanceEngine, DistanceReport
 from dampath.errors import ConfigError, InputError, NumericalError, as_positive, as_vector, short
 from dampath.limits import DistanceLimits, JointLimits, Limit, Rows, VelocityLimits
-from dampath.objective import Objective, paper_objectives, total, weight_matrix
+from dampath.objective import Checked, Objective, paper_objectives, total, weight_matrix
 from dampath.problem import TickProblem
 from dampath.result import StepResult
 from dampath.robots.robot import Robot
@@ -79,7 +79,8 @@ class IKSolver(abc.ABC):
             if not isinstance(objective, Objective):
                 raise InputError(f"objectives[{k}] ({objective!r}) has no evaluate(state)")
         builtin = paper_objectives(self.robot, self.config.objective, payload)
-        self.objectives: list[Objective] = [*builtin, *objectives]
+        checked = [Checked(objective, self.robot.n) for objective in objectives]
+        self.objectives: list[Objective] = [*builtin, *checked]
         self.task = PoseTask(self.robot, self.config.task.gain)
         self.limits = self._limits(list(limits))
         sizes = [len(limit.names) for limit in self.limits]

@@ -87,6 +87,11 @@ class TickState:
         """Pinocchio's index of a named frame, or RobotModelError."""
         return self._frame(frame)[0]
 
+    def frame_placement(self, frame: str) -> tuple[int, np.ndarray]:
+        """The joint a named frame is on and its placement there (4x4, m)."""
+        _, joint, placement = self._frame(frame)
+        return joint, placement
+
     def frame_pose(self, frame: str) -> np.ndarray:
         """4x4 pose of ``frame`` in the world (m)."""
         _, joint, placement = self._frame(frame)

@@ -9,7 +9,6 @@ world frame; without a target, ``b = xdot_d``.
 from __future__ import annotations
 
 import numpy as np
-import pinocchio as pin
 
 from dampath import kernels
 from dampath.errors import InputError
@@ -18,10 +17,9 @@ from dampath.state import TickState
 
 
 def pose_error(pose: np.ndarray, target: np.ndarray) -> np.ndarray:
-    """``[p_d - p; log3(R_d R^T)]`` (m, rad), world frame, from two 4x4 poses."""
-    error, relative = kernels.pose_gap(pose, target)
-    error[3:] = pin.log3(relative)
-    return error
+    """``[p_d - p; log3(R_d R^T)]`` (m, rad), world frame, from two 4x4 poses (log3 as
+    Pinocchio's, in the kernels)."""
+    return kernels.pose_error(pose, target)
 
 
 #: The bounds a target pose is held to: translation (m), and R R^T = I entry by entry.
@@ -58,8 +56,9 @@ class PoseTask:
     def rows(
         self, state: TickState, xdot_d: np.ndarray, target: np.ndarray | None
     ) -> tuple[np.ndarray, np.ndarray]:
-        """J (6, n) and b (6,) at the state's q."""
-        jac = state.frame_jacobian(self.frame)
-        if target is None:
-            return jac, xdot_d
-        return jac, xdot_d + self.gain * pose_error(state.frame_pose(self.frame), target)
+        """J (6, n) and b (6,) at the state's q, in one kernel call
+        (:func:`dampath.kernels.pose_task`)."""
+        joint, placement = state.frame_placement(self.frame)
+        return kernels.pose_task(
+            state.poses, joint, placement, state.J, state.support, xdot_d, self.gain, target
+        )

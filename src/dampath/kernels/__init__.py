@@ -49,7 +49,9 @@ daqp_solve = implementation.daqp_solve
 equality = implementation.equality
 violations = implementation.violations
 homogeneous = implementation.homogeneous
-pose_gap = implementation.pose_gap
+pose_error = implementation.pose_error
+pose_task = implementation.pose_task
+log3 = implementation.log3
 above = implementation.above
 residual_norm = implementation.residual_norm
 frame_jacobian = implementation.frame_jacobian
@@ -74,6 +76,7 @@ __all__ = [
     "frame_jacobian",
     "group_minima",
     "homogeneous",
+    "log3",
     "look",
     "looked",
     "manipulability",
@@ -82,7 +85,8 @@ __all__ = [
     "pairs_of",
     "point_rows",
     "pose_fault",
-    "pose_gap",
+    "pose_error",
+    "pose_task",
     "potential",
     "reference",
     "residual_norm",

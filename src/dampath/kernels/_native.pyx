@@ -10,7 +10,7 @@ memoryviews (one 4x4 pose)."""
 import numpy as np
 
 cimport numpy as cnp
-from libc.math cimport INFINITY, NAN, sqrt
+from libc.math cimport INFINITY, NAN, M_PI, acos, atan2, pow, sin, sqrt
 from libc.stdint cimport int64_t
 
 cnp.import_array()
@@ -395,20 +395,28 @@ def residual_norm(A_, x_, b_):
     return sqrt(total)
 
 
-def frame_jacobian(J_, support_, point_):
-    cdef F2 J = f2(J_)
-    cdef F1 support = f1(support_), point = f1(point_)
+cdef void _frame_jacobian(F2 J, F2 support, Py_ssize_t joint, double px, double py, double pz,
+                         double* jac) noexcept nogil:
+    """The 6 x n frame Jacobian at p (world) of the body of ``joint`` (its row of support)."""
     cdef Py_ssize_t n = J.n1, c
-    cdef double px = at1(point, 0), py = at1(point, 1), pz = at1(point, 2), wx, wy, wz, m
-    out = _new(cnp.NPY_DOUBLE, 6, n)
-    cdef double* jac = dp(out)
+    cdef double wx, wy, wz, m
     for c in range(n):
-        m = at1(support, c)
+        m = at2(support, joint, c)
         wx, wy, wz = at2(J, 3, c) * m, at2(J, 4, c) * m, at2(J, 5, c) * m
         jac[c] = at2(J, 0, c) * m + (wy * pz - wz * py)
         jac[n + c] = at2(J, 1, c) * m + (wz * px - wx * pz)
         jac[2 * n + c] = at2(J, 2, c) * m + (wx * py - wy * px)
         jac[3 * n + c], jac[4 * n + c], jac[5 * n + c] = wx, wy, wz
+
+
+def frame_jacobian(J_, support_, point_):
+    cdef F2 J = f2(J_)
+    cdef F1 support = f1(support_), point = f1(point_)
+    _need(J.n0 == 6 and support.n == J.n1 and point.n == 3,
+          "frame_jacobian: J (6, n), support (n,) and point (3,) are needed")
+    cdef F2 row = F2(support.p, 1, support.n, 0, support.s)
+    out = _new(cnp.NPY_DOUBLE, 6, J.n1)
+    _frame_jacobian(J, row, 0, at1(point, 0), at1(point, 1), at1(point, 2), dp(out))
     return out
 
 
@@ -444,23 +452,152 @@ def stack_rows(list parts, list shifts):
     return ids_, G_, h_, value_, gain_
 
 
-def pose_gap(pose_, target_):
-    cdef F2 pose = f2(pose_), target = f2(target_)
-    _need(pose.n0 == 4 and pose.n1 == 4 and target.n0 == 4 and target.n1 == 4,
-          "pose_gap: two 4x4 poses are needed")
-    error_, relative_ = _new(cnp.NPY_DOUBLE, 6), _new(cnp.NPY_DOUBLE, 3, 3)
-    cdef double* error = dp(error_)
-    cdef double* relative = dp(relative_)
+cdef double _EPS = 2.220446049250313e-16  # DBL_EPSILON
+cdef double _PREC = pow(_EPS, 1.0 / 3.0)  # Pinocchio's TaylorSeriesExpansion<double>::precision<2>()
+
+
+cdef inline double _r(const double* R, int i, int j) noexcept nogil:
+    return R[3 * i + j]
+
+
+cdef void _theta_axis(int i0, double val, const double* R, double* theta,
+                      double* axis) noexcept nogil:
+    """Pinocchio's ``internal::compute_theta_axis<i0>`` (spatial/log.hxx), near theta = pi."""
+    cdef int i1 = (i0 + 1) % 3, i2 = (i0 + 2) % 3
+    cdef double s = sqrt(val + _EPS + _EPS * _EPS) * (1.0 if _r(R, i2, i1) >= _r(R, i1, i2) else -1.0)
+    cdef double w, norm
+    axis[i0] = s / 2.0
+    axis[i1] = 1.0 / (2.0 * s) * (_r(R, i1, i0) + _r(R, i0, i1))
+    axis[i2] = 1.0 / (2.0 * s) * (_r(R, i2, i0) + _r(R, i0, i2))
+    w = 1.0 / (2.0 * s) * (_r(R, i2, i1) - _r(R, i1, i2))
+    norm = sqrt(axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2])
+    theta[0] = 2.0 * atan2(norm, w)
+    axis[0], axis[1], axis[2] = axis[0] / norm, axis[1] / norm, axis[2] / norm
+
+
+cdef void _log3(const double* Rin, double* out) noexcept nogil:
+    """Pinocchio's ``log3`` (spatial/log.hxx, ``log3_impl``), step by step: the rotation
+    renormalised, then the nominal formula, its Taylor series near 0, and the axis from
+    the diagonal near pi. ``Rin`` row-major 3x3; ``out`` (3,)."""
+    cdef double R[9]
+    cdef double a[3]
+    cdef double axis[3]
+    cdef double val[3]
+    cdef double norm0, norm1, tr, cos_value, theta, expansion, nsq, t, theta_s
+    cdef int i, i0
+    norm0 = sqrt(Rin[0] * Rin[0] + Rin[3] * Rin[3] + Rin[6] * Rin[6])
+    norm1 = sqrt(Rin[1] * Rin[1] + Rin[4] * Rin[4] + Rin[7] * Rin[7])
+    for i in range(3):  # column 0 and column 1 normalised
+        R[3 * i] = Rin[3 * i] / norm0
+        R[3 * i + 1] = Rin[3 * i + 1] / norm1
+    R[2], R[5], R[8] = (R[3] * R[7] - R[6] * R[4], R[6] * R[1] - R[0] * R[7],
+                        R[0] * R[4] - R[3] * R[1])  # col2 = col0 x col1
+    R[0], R[3], R[6] = (R[4] * R[8] - R[7] * R[5], R[7] * R[2] - R[1] * R[8],
+                        R[1] * R[5] - R[4] * R[2])  # col0 = col1 x col2
+    tr = R[0] + R[4] + R[8]
+    cos_value = (tr - 1.0) / 2.0
+    if cos_value < -1.0 + _PREC:  # the singular case, theta near pi
+        for i in range(3):
+            val[i] = 2.0 * R[4 * i] - tr + 1.0
+        if val[0] >= val[1]:
+            i0 = 0 if val[0] >= val[2] else 2
+        else:
+            i0 = 1 if val[1] >= val[2] else 2
+        _theta_axis(i0, val[i0], R, &theta_s, axis)
+        for i in range(3):
+            out[i] = theta_s * axis[i]
+        return
+    expansion = sqrt(2.0 * (1.0 - cos_value) + _EPS * _EPS)
+    if tr <= 3.0 - _PREC:
+        theta = acos(cos_value) if tr >= -1.0 + _PREC else M_PI - expansion
+    else:
+        theta = expansion
+    a[0] = 0.5 * (R[7] - R[5])
+    a[1] = 0.5 * (R[2] - R[6])
+    a[2] = 0.5 * (R[3] - R[1])
+    nsq = a[0] * a[0] + a[1] * a[1] + a[2] * a[2]
+    if theta >= _PREC:
+        t = theta / sin(theta)
+    else:
+        t = 1.0 + nsq / 6.0 + nsq * nsq * 3.0 / 40.0
+    for i in range(3):
+        out[i] = t * a[i]
+
+
+def log3(R_):
+    cdef F2 R = f2(R_)
+    _need(R.n0 == 3 and R.n1 == 3, "log3: a 3x3 rotation is needed")
+    cdef double Rm[9]
+    cdef int i, j
+    for i in range(3):
+        for j in range(3):
+            Rm[3 * i + j] = at2(R, i, j)
+    out = _new(cnp.NPY_DOUBLE, 3)
+    _log3(Rm, dp(out))
+    return out
+
+
+cdef void _pose_error(const double* pose, F2 target, double* error) noexcept nogil:
+    """``[p_d - p; log3(R_d R^T)]`` of a row-major 4x4 ``pose`` and a ``target``."""
+    cdef double relative[9]
     cdef Py_ssize_t i, j, k
     cdef double acc
     for i in range(3):
-        error[i] = at2(target, i, 3) - at2(pose, i, 3)
+        error[i] = at2(target, i, 3) - pose[4 * i + 3]
         for j in range(3):
             acc = 0.0
             for k in range(3):
-                acc = acc + at2(target, i, k) * at2(pose, j, k)
+                acc = acc + at2(target, i, k) * pose[4 * j + k]
             relative[3 * i + j] = acc
-    return error_, relative_
+    _log3(relative, error + 3)
+
+
+def pose_error(pose_, target_):
+    cdef F2 pose = f2(pose_), target = f2(target_)
+    _need(pose.n0 == 4 and pose.n1 == 4 and target.n0 == 4 and target.n1 == 4,
+          "pose_error: two 4x4 poses are needed")
+    cdef double P[16]
+    cdef int i, j
+    for i in range(4):
+        for j in range(4):
+            P[4 * i + j] = at2(pose, i, j)
+    out = _new(cnp.NPY_DOUBLE, 6)
+    _pose_error(P, target, dp(out))
+    return out
+
+
+def pose_task(poses_, Py_ssize_t joint, placement_, J_, support_, xdot_, double gain, target_):
+    cdef F3 poses = f3(poses_)
+    cdef F2 placement = f2(placement_), J = f2(J_), support = f2(support_)
+    cdef F1 xdot = f1(xdot_)
+    _need(poses.n1 == 4 and poses.n2 == 4 and 0 <= joint < poses.n0 and placement.n0 == 4
+          and placement.n1 == 4 and J.n0 == 6 and support.n1 == J.n1 and joint < support.n0
+          and xdot.n == 6, "pose_task: poses (j, 4, 4), a joint among them, placement (4, 4), "
+          "J (6, n), support (j, n) and xdot (6,) are needed")
+    cdef double P[16]
+    cdef double error[6]
+    cdef Py_ssize_t i, j, k
+    cdef double acc
+    for i in range(4):  # the frame's pose: the joint's, times the placement
+        for j in range(4):
+            acc = 0.0
+            for k in range(4):
+                acc = acc + at3(poses, joint, i, k) * at2(placement, k, j)
+            P[4 * i + j] = acc
+    jac_, b_ = _new(cnp.NPY_DOUBLE, 6, J.n1), _new(cnp.NPY_DOUBLE, 6)
+    _frame_jacobian(J, support, joint, P[3], P[7], P[11], dp(jac_))
+    cdef double* b = dp(b_)
+    cdef F2 target
+    if target_ is None:
+        for i in range(6):
+            b[i] = at1(xdot, i)
+    else:
+        target = f2(target_)
+        _need(target.n0 == 4 and target.n1 == 4, "pose_task: target must be 4x4")
+        _pose_error(P, target, error)
+        for i in range(6):
+            b[i] = at1(xdot, i) + gain * error[i]
+    return jac_, b_
 
 
 def homogeneous(list rotations, list translations):

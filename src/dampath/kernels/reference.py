@@ -5,6 +5,7 @@ built. Same signatures, same results (to rounding)."""
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin
 
 SQRT2 = float(np.sqrt(2.0))
 #: DAQP's "no lower bound" of an inequality row.
@@ -170,12 +171,35 @@ def stack_rows(parts: list, shifts: list) -> tuple[np.ndarray, ...]:
     )
 
 
-def pose_gap(pose: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Of two 4x4 poses: an error vector (6,) whose first three entries are ``p_d - p`` (m;
-    the last three are left to the caller), and ``R_d R^T`` (3, 3)."""
-    error = np.empty(6)
-    error[:3] = target[:3, 3] - pose[:3, 3]
-    return error, target[:3, :3] @ pose[:3, :3].T
+def log3(R: np.ndarray) -> np.ndarray:
+    """The rotation vector (3,; rad) of a rotation matrix R (3, 3): Pinocchio's ``log3``."""
+    return np.asarray(pin.log3(np.asarray(R, dtype=float)), dtype=float)
+
+
+def pose_error(pose: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """``[p_d - p; log3(R_d R^T)]`` (6,; m, rad), world frame, of two 4x4 poses."""
+    return np.concatenate([target[:3, 3] - pose[:3, 3], log3(target[:3, :3] @ pose[:3, :3].T)])
+
+
+def pose_task(
+    poses: np.ndarray,
+    joint: int,
+    placement: np.ndarray,
+    J: np.ndarray,
+    support: np.ndarray,
+    xdot: np.ndarray,
+    gain: float,
+    target: np.ndarray | None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The task rows of a frame at ``placement`` (4, 4) on ``joint``, whose pose is
+    ``poses[joint]`` (4, 4; world): its Jacobian (6, n), world-aligned at its origin
+    (:func:`frame_jacobian`, ``support[joint]`` its dofs), and ``b = xdot + gain *
+    pose_error(pose, target)`` (6,), or ``xdot`` without a target."""
+    pose = poses[joint] @ placement
+    jac = frame_jacobian(J, support[joint], pose[:3, 3])
+    if target is None:
+        return jac, np.array(xdot, dtype=float)
+    return jac, xdot + gain * pose_error(pose, target)
 
 
 def homogeneous(rotations: list, translations: list) -> np.ndarray:
