@@ -30,7 +30,7 @@ from dampath.scenario import Scenario, make_solver
 HERE = Path(__file__).resolve().parent
 CONFIG = HERE.parent / "configs" / "nozzle_dam.yaml"
 NATIVE = (
-    "Pinocchio: Jacobians and kinematic Hessians",
+    "Pinocchio: joint Jacobians",
     "coal from C++: the measured pairs",
     "coal from C++: witness points and normals",
     "DAQP: the solve",
@@ -47,7 +47,7 @@ def _seconds(call: Callable[[], object]) -> float:
 
 class Parts:
     """The native calls and binding reads of one QP tick, replayed alone on copies of its
-    data: the joint Jacobians and Hessians at q, coal (from C++) on the pairs its engine
+    data: the joint Jacobians at q, coal (from C++) on the pairs its engine
     measured and the witnesses of its contacts, DAQP on its problem, and the read of the
     joint placements."""
 
@@ -69,10 +69,7 @@ class Parts:
         contacts = result.problem.distances.contact_pair
         qp = daqp_arrays(tick_qp(result.problem))
         return {
-            NATIVE[0]: lambda: (
-                pin.computeJointJacobians(model, data, q),
-                pin.computeJointKinematicHessians(model, data, q),
-            ),
+            NATIVE[0]: lambda: pin.computeJointJacobians(model, data, q),
             NATIVE[1]: lambda: core.measure(poses, measured),
             NATIVE[2]: lambda: core.witnesses(contacts),
             NATIVE[3]: lambda: kernels.daqp_solve(*qp, SOLVER_SETTINGS["daqp"]["primal_tol"]),

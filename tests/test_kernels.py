@@ -60,9 +60,10 @@ def test_pair_rows(seed, k):
 def test_manipulability(seed):
     rng = np.random.default_rng(seed)
     J, support = spatial(rng)
-    hessian = rng.normal(size=(6, 8, 8))
-    value, grad = native.manipulability(J, support[8], hessian, 2.0, 1e-6)
-    expected_value, expected_grad = reference.manipulability(J, support[8], hessian, 2.0, 1e-6)
+    mask = support[8].copy()  # up to two dofs off the tool's chain; six stay (rank 6)
+    mask[rng.choice(8, size=int(rng.integers(0, 3)), replace=False)] = 0.0
+    value, grad = native.manipulability(J, mask, 2.0, 1e-6)
+    expected_value, expected_grad = reference.manipulability(J, mask, 2.0, 1e-6)
     assert value == pytest.approx(expected_value, rel=1e-10)
     assert np.allclose(grad, expected_grad, rtol=1e-9, atol=1e-12 * np.abs(expected_grad).max())
 

@@ -110,6 +110,21 @@ def test_kinematic_hessian_layout_matches_finite_differences(kaerot):
         assert np.allclose(hessian[:, :, k], (jac(q + h * e) - jac(q - h * e)) / (2 * h), atol=1e-8)
 
 
+def test_the_manipulability_kernel_derivatives_are_pinocchio_kinematic_hessians(kaerot, rng):
+    """dJ/dq from the joints' axes (S_k x S_i), as the manipulability kernel takes it, is
+    Pinocchio's kinematic Hessian, on the KAEROT and on both branches of a hand."""
+    from dampath.kernels import reference
+
+    for robot in (kaerot, branched_robot()):
+        state = TickState(robot)
+        for _ in range(5):
+            state.update(robot.random_configuration(rng))
+            for joint in range(1, robot.model.njoints):
+                mask = state.support[joint]
+                got = reference.joint_axis_derivatives(state.J * mask, mask)
+                assert np.allclose(got, state.kinematic_hessian(joint), atol=1e-12), joint
+
+
 def test_update_checks_q_and_carries_the_distances(scene, kaerot):
     plain = TickState(kaerot)
     with pytest.raises(dampath.InputError, match="q must be finite"):

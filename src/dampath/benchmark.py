@@ -10,8 +10,8 @@ Rows: dampath's QP with every installed backend, the working-set method, dampath
 without obstacles (joint limits only, like for like with Pink), Pink's ``solve_ik`` without
 obstacles (one ``Configuration`` kept and updated, as Pink's users run
 it), Pink with its ``SelfCollisionBarrier`` over the same geometry model and pairs, and the
-*native floor*: the native calls a tick cannot avoid (joint Jacobians and kinematic
-Hessians, coal on the pairs the QP's engine measured at that state, reached as the engine
+*native floor*: the native calls a tick cannot avoid (the joint Jacobians, coal on the
+pairs the QP's engine measured at that state, reached as the engine
 reaches it, DAQP on the QP's problem), timed in the same run right after the QP's tick.
 
 Scaling: the QP tick against the number of collision pairs (the channel head's facet
@@ -71,7 +71,7 @@ def path_states(scenario: Scenario, ticks: int) -> list[State]:
 class NativeFloor:
     """The native calls of a QP tick, on copies of its data, with the pairs its engine
     measured and the problem it solved (both taken outside the timed span): the joint
-    Jacobians and kinematic Hessians, coal on those pairs as the engine reaches it (from
+    Jacobians, coal on those pairs as the engine reaches it (from
     C++, or through Pinocchio's placements and ``computeDistances``), and DAQP."""
 
     def __init__(self, qp: VelocityIK) -> None:
@@ -107,7 +107,6 @@ class NativeFloor:
         arrays = daqp_arrays(tick_qp(result.problem))
         start = time.perf_counter()
         pin.computeJointJacobians(self.model, self.data, state[0])
-        pin.computeJointKinematicHessians(self.model, self.data, state[0])
         if self.core is not None:
             self.core.core.measure(poses, measured)
         elif self.gdata is not None:

@@ -14,7 +14,9 @@ centre of the carried payload, m). Their gradients are exact:
     dH_m/dq_k = -H_m * sum_{r,i} (A^-1 J)[r, i] * dJ[r, i]/dq_k,   A = J J^T + eps I,
     d(c / |r|^2)/dq = -2 c / |r|^4 * r^T (J_Pj - J_Pd),            r = P_j - P_d,
 
-with dJ/dq from Pinocchio's kinematic Hessians and J_P the 3 x n point Jacobians.
+with ``dJ_i/dq_k = S_k x S_i`` (the motion cross product of the joints' spatial axes, k an
+ancestor of i: what Pinocchio's kinematic Hessians hold, computed in the kernel from J) and
+J_P the 3 x n point Jacobians.
 """
 
 from __future__ import annotations
@@ -23,7 +25,6 @@ from collections.abc import Sequence
 from typing import Protocol, runtime_checkable
 
 import numpy as np
-import pinocchio as pin
 
 from dampath import kernels
 from dampath.config import ObjectiveConfig, WeightConfig
@@ -66,9 +67,8 @@ class InverseManipulability:
         self.weight = weight
 
     def evaluate(self, state: TickState) -> tuple[float, np.ndarray]:
-        hessian = pin.getJointKinematicHessian(state.model, state.data, self.joint, pin.WORLD)
         mask = state.support[self.joint]
-        return kernels.manipulability(state.J, mask, hessian, self.weight, EPSILON)
+        return kernels.manipulability(state.J, mask, self.weight, EPSILON)
 
 
 class PayloadPotential:

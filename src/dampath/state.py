@@ -27,8 +27,10 @@ class TickState:
     """Kinematics of ``robot`` at one configuration, and its distances to a scene.
 
     ``update(q)`` runs, in this order and only there: forward kinematics with the joint
-    Jacobians (``pinocchio.computeJointJacobians``), the kinematic Hessians, and, with an
-    ``engine``, the geometry placements and the distance report (``distances``).
+    Jacobians (``pinocchio.computeJointJacobians``) and, with an ``engine``, the geometry
+    placements and the distance report (``distances``). The tick needs no kinematic
+    Hessian (the manipulability kernel takes dJ/dq from J: :mod:`dampath.objective`);
+    :meth:`kinematic_hessian` computes Pinocchio's on demand.
     ``timings`` holds the seconds of the two phases, ``kinematics`` and ``distances``.
     """
 
@@ -64,7 +66,6 @@ class TickState:
         q = self.robot.check_q(q)
         start = time.perf_counter()
         pin.computeJointJacobians(self.model, self.data, q)
-        pin.computeJointKinematicHessians(self.model, self.data, q)
         self.q = q
         self.poses = kernels.homogeneous(self._rotations, self._translations)
         done = time.perf_counter()
@@ -139,10 +140,11 @@ class TickState:
 
     def kinematic_hessian(self, joint: int) -> np.ndarray:
         """``dJ[:, i]/dq_k`` as an array (6, n, n) indexed ``[row, i, k]``, J the joint's
-        spatial Jacobian.
+        spatial Jacobian, from Pinocchio (``computeJointKinematicHessians`` at this q).
 
         The binding returns Eigen's column-major tensor data labelled as a C-ordered array;
         reading the same buffer in Fortran order gives the tensor (a test guards this).
         """
+        pin.computeJointKinematicHessians(self.model, self.data)  # on demand: not per tick
         raw = pin.getJointKinematicHessian(self.model, self.data, joint, pin.WORLD)
         return np.asarray(raw).ravel(order="C").reshape(raw.shape, order="F")

@@ -199,19 +199,16 @@ def pair_rows(J_, support_, body_, body_points_, other_, other_points_, directio
     return out
 
 
-def manipulability(J_, mask_, hessian, double weight, double eps):
+def manipulability(J_, mask_, double weight, double eps):
     cdef F2 J = f2(J_)
     cdef F1 mask = f1(mask_)
     cdef Py_ssize_t n = J.n1, r, s, i, c, k
-    cdef F3 raw = f3(hessian)  # Pinocchio's: column-major data labelled C-ordered (6, n, n)
-    _need(raw.n0 == 6 and raw.n1 == n and raw.n2 == n and raw.s2 == 1 and raw.s1 == n
-          and raw.s0 == n * n, "manipulability: the kinematic Hessian must be a C-ordered (6, n, n)")
-    cdef double* H = raw.p  # memory order: r + 6 (i + n k)
+    _need(J.n0 == 6 and mask.n == n, "manipulability: J (6, n) and mask (n,) are needed")
     jac_, W_ = _new(cnp.NPY_DOUBLE, 6, n), _new(cnp.NPY_DOUBLE, 6, n)
     cdef double* jac = dp(jac_)
     cdef double* W = dp(W_)
     cdef double L[6][6]
-    cdef double acc, value
+    cdef double acc, value, vk0, vk1, vk2, wk0, wk1, wk2, vi0, vi1, vi2, wi0, wi1, wi2
     for r in range(6):
         for c in range(n):
             jac[r * n + c] = at2(J, r, c) * at1(mask, c)
@@ -242,11 +239,22 @@ def manipulability(J_, mask_, hessian, double weight, double eps):
             W[r * n + c] = acc / L[r][r]
     grad = _new(cnp.NPY_DOUBLE, n)
     cdef double* g = dp(grad)
-    for k in range(n):
+    for k in range(n):  # dJ_i/dq_k = S_k x S_i for the tool's dofs k < i, else 0
         acc = 0.0
-        for i in range(n):
-            for r in range(6):
-                acc += W[r * n + i] * H[r + 6 * (i + n * k)]
+        if at1(mask, k) != 0.0:
+            vk0, vk1, vk2 = at2(J, 0, k), at2(J, 1, k), at2(J, 2, k)
+            wk0, wk1, wk2 = at2(J, 3, k), at2(J, 4, k), at2(J, 5, k)
+            for i in range(k + 1, n):
+                if at1(mask, i) == 0.0:
+                    continue
+                vi0, vi1, vi2 = at2(J, 0, i), at2(J, 1, i), at2(J, 2, i)
+                wi0, wi1, wi2 = at2(J, 3, i), at2(J, 4, i), at2(J, 5, i)
+                acc += (W[i] * ((wk1 * vi2 - wk2 * vi1) + (vk1 * wi2 - vk2 * wi1))
+                        + W[n + i] * ((wk2 * vi0 - wk0 * vi2) + (vk2 * wi0 - vk0 * wi2))
+                        + W[2 * n + i] * ((wk0 * vi1 - wk1 * vi0) + (vk0 * wi1 - vk1 * wi0))
+                        + W[3 * n + i] * (wk1 * wi2 - wk2 * wi1)
+                        + W[4 * n + i] * (wk2 * wi0 - wk0 * wi2)
+                        + W[5 * n + i] * (wk0 * wi1 - wk1 * wi0))
         g[k] = -value * acc
     return value, grad
 

@@ -41,16 +41,30 @@ def pair_rows(
     )
 
 
+def joint_axis_derivatives(J: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """dJ/dq (6, n, n), indexed ``[row, i, k]``, of the masked spatial Jacobian J (6, n;
+    [v; omega], world frame) of a chain of 1-dof joints in Pinocchio's order (a joint's
+    ancestors before it): ``dS_i/dq_k = S_k x S_i`` (the motion cross product ``(w_k x v_i +
+    v_k x w_i, w_k x w_i)``) for masked k < i, else 0. These are Pinocchio's kinematic
+    Hessians (``tests/test_objective.py``)."""
+    v, w = J[:3].T, J[3:].T  # (n, 3)
+    linear = np.cross(w[:, None], v[None, :]) + np.cross(v[:, None], w[None, :])  # [k, i]
+    angular = np.cross(w[:, None], w[None, :])
+    chain = np.triu(np.outer(mask, mask), k=1)[:, :, None]  # k < i, both on the chain
+    bracket = np.concatenate([linear, angular], axis=2) * chain  # (k, i, 6)
+    return bracket.transpose(2, 1, 0)
+
+
 def manipulability(
-    J: np.ndarray, mask: np.ndarray, hessian: np.ndarray, weight: float, eps: float
+    J: np.ndarray, mask: np.ndarray, weight: float, eps: float
 ) -> tuple[float, np.ndarray]:
-    """``weight / sqrt(det(A))``, A = jac jac^T + eps I, jac = J masked, and its gradient
-    ``-H sum (A^-1 jac) * dJ/dq``; ``hessian`` as Pinocchio returns it (column-major data
-    labelled C-ordered, shape (6, n, n))."""
+    """``weight / sqrt(det(A))``, A = jac jac^T + eps I, jac = J masked (the dofs ``mask``
+    (n,; 1 or 0) that move the tool's joint), and its gradient ``-H sum (A^-1 jac) *
+    dJ/dq`` with dJ/dq from :func:`joint_axis_derivatives`."""
     jac = J * mask
     gram = jac @ jac.T + eps * np.eye(6)
     value = weight / np.sqrt(float(np.linalg.det(gram)))
-    tensor = np.asarray(hessian).ravel(order="C").reshape(hessian.shape, order="F")
+    tensor = joint_axis_derivatives(J, mask)
     return value, -value * np.einsum("ri,rik->k", np.linalg.solve(gram, jac), tensor)
 
 
