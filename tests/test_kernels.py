@@ -44,10 +44,12 @@ def test_point_rows(seed, k):
 def test_pair_rows(seed, k):
     rng = np.random.default_rng(seed)
     J, support = spatial(rng)
-    body, other = rng.integers(0, 9, size=k), rng.integers(0, 9, size=k)
+    body, other = rng.integers(0, 9, size=k + 3), rng.integers(0, 9, size=k + 3)  # tables
+    pairs = rng.permutation(k + 3)[:k]
     a_points, b_points, dirs = (rng.normal(size=(k, 3)) for _ in range(3))
-    args = (J, support, body, a_points, other, b_points, dirs)
+    args = (J, support, body, other, pairs, a_points, b_points, dirs)
     assert np.allclose(native.pair_rows(*args), reference.pair_rows(*args), atol=1e-12)
+    body, other = body[pairs], other[pairs]
     # against the definition: the other side's point rows minus the body's
     expected = native.point_rows(J, support, other, b_points, dirs) - native.point_rows(
         J, support, body, a_points, dirs
@@ -121,7 +123,9 @@ def test_group_minima_contacts_and_ranks(entries):
     got = native.summary(measured, values, group, lower, delta, has, reach, 0.3, 0.2)
     want = reference.summary(measured, values, group, lower, delta, has, reach, 0.3, 0.2)
     assert all(np.array_equal(a, b) for a, b in zip(got, want, strict=True))
-    assert np.array_equal(got[1], d_min) and all(map(np.array_equal, got[4:], found))
+    assert np.array_equal(got[1], d_min) and np.array_equal(got[7], found[1])  # the ranks
+    chosen = found[0]  # the contacts' pairs (measured is 0..k-1), distances, groups
+    assert all(map(np.array_equal, got[4:7], (chosen, values[chosen], group[chosen])))
     assert np.array_equal(
         got[2], np.where(has, np.where(np.isfinite(d_min), d_min, lower - delta), 3.0)
     )

@@ -473,10 +473,13 @@ def plot_scaling(result: dict, out: Path) -> list[Path]:
 
 
 def run(
-    scenario_path: Path, ticks: int, out: Path, readme: Path | None, scaling: bool = True
+    scenario_path: Path, ticks: int | None, out: Path, readme: Path | None, scaling: bool = True
 ) -> dict:
-    """The whole benchmark: the table's rows, the scaling studies, the files."""
+    """The whole benchmark: the table's rows, the scaling studies, the files. ``ticks``
+    consecutive states (None: the scenario's whole path; the longer, the steadier a
+    p99 on a shared machine)."""
     scenario = Scenario.from_yaml(scenario_path)
+    ticks = scenario.ticks if ticks is None else ticks
     result = measure(scenario, ticks)
     if scaling:
         states = path_states(scenario, min(ticks, 1000) + 50)

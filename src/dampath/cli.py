@@ -134,7 +134,7 @@ def bench(args: argparse.Namespace) -> str:
     """Run the tick benchmark; write its files; its table."""
     from dampath import benchmark
 
-    if args.ticks < 10:
+    if args.ticks is not None and args.ticks < 10:
         raise ScenarioError(f"--ticks must be at least 10, got {args.ticks}")
     readme = Path(args.readme) if args.readme else None
     result = benchmark.run(
@@ -343,9 +343,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     bench = commands.add_parser("bench", help="time the tick against Pink and the native floor")
     bench.add_argument("config", nargs="?", default="configs/nozzle_dam.yaml", help="scenario")
-    bench.add_argument("--ticks", type=int, default=2000, help="consecutive states (default 2000)")
+    bench.add_argument(
+        "--ticks", type=int, default=None, help="consecutive states (default: the whole path)"
+    )
     bench.add_argument("--out", default="benchmarks/results", help="folder for latest.json, plots")
-    bench.add_argument("--readme", default="benchmarks/README.md", help="README to update")
+    bench.add_argument(
+        "--readme", default=None, help="a README whose bench section to update (none by default)"
+    )
     bench.add_argument("--no-scaling", action="store_true", help="skip the scaling studies")
     return parser
 

@@ -166,7 +166,7 @@ class DistanceEngine:
             delta[due] = 0.0  # just looked at
         values = self.narrow.measure(measured)
         self.records.record(measured, values, *placed)
-        group, d_min, distance, exact, chosen, rank = kernels.summary(
+        summary = kernels.summary(
             measured,
             values,
             self.pairs.group,
@@ -177,17 +177,17 @@ class DistanceEngine:
             self.detection_distance,
             self.seam_band,
         )
+        group, d_min, distance, exact, contacts, contact_distance, contact_group, rank = summary
         if due.size:
             self._settle(due, measured, values, group, d_min, placed)
             self._candidate_list = np.flatnonzero(self._candidates)
-        contacts, contact_distance = measured[chosen], values[chosen]
         p_body, p_other, normal = self.narrow.witnesses(contacts)
         return DistanceReport(
-            names=self.names,
+            names=self.pairs.names,
             distance=distance,
             exact=exact,
             contact_pair=contacts,
-            contact_group=group[chosen],
+            contact_group=contact_group,
             contact_rank=rank,
             contact_distance=contact_distance,
             contact_point_body=p_body,
@@ -252,5 +252,5 @@ class DistanceEngine:
         normal: np.ndarray,
     ) -> np.ndarray:
         """dd/dq (k, n) of the contact collision pairs."""
-        joints = self._pair_joints[:, contacts]  # (2, k): the body's, the other side's
-        return contact_rows(state, joints[0], p_body, joints[1], p_other, normal)
+        body, other = self._pair_joints  # per collision pair: the body's, the other side's
+        return contact_rows(state, body, other, contacts, p_body, p_other, normal)

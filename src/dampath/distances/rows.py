@@ -23,14 +23,17 @@ from dampath.state import TickState
 
 def contact_rows(
     state: TickState,
-    body_joints: np.ndarray,
+    body_joint: np.ndarray,
+    other_joint: np.ndarray,
+    pairs: np.ndarray,
     body_points: np.ndarray,
-    other_joints: np.ndarray,
     other_points: np.ndarray,
     normals: np.ndarray,
 ) -> np.ndarray:
-    """dd/dq (k, n) of k contacts, ``n^T (J_other(p_other) - J_body(p_body))``: a fixed
-    solid's joint is 0 (the world), which no joint velocity moves, so its term is zero."""
+    """dd/dq (k, n) of k contacts, the collision pairs ``pairs`` (the joints of their sides
+    in the tables ``body_joint`` and ``other_joint``), ``n^T (J_other(p_other) -
+    J_body(p_body))``: a fixed solid's joint is 0 (the world), which no joint velocity
+    moves, so its term is zero."""
     return kernels.pair_rows(  # arrays of int64 and float64, any strides
-        state.J, state.support, body_joints, body_points, other_joints, other_points, normals
+        state.J, state.support, body_joint, other_joint, pairs, body_points, other_points, normals
     )

@@ -180,21 +180,27 @@ def point_rows(J_, support_, joints_, points_, directions_):
     return out
 
 
-def pair_rows(J_, support_, body_, body_points_, other_, other_points_, directions_):
+def pair_rows(J_, support_, body_joint_, other_joint_, pairs_, body_points_, other_points_,
+              directions_):
     cdef F2 J = f2(J_), support = f2(support_), body_points = f2(body_points_)
     cdef F2 other_points = f2(other_points_), directions = f2(directions_)
-    cdef I1 body = i1(body_), other = i1(other_)
-    cdef Py_ssize_t k = body.n, n = J.n1, i, c
+    cdef I1 body = i1(body_joint_), other = i1(other_joint_), pairs = i1(pairs_)
+    cdef Py_ssize_t k = pairs.n, n = J.n1, i, c
+    cdef int64_t p
+    for i in range(k):
+        _need(0 <= ix(pairs, i) < body.n and ix(pairs, i) < other.n,
+              "pair_rows: a pair outside the joint tables")
     out = _new(cnp.NPY_DOUBLE, k, n)
     cdef double* rows = dp(out)
     cdef double dx, dy, dz
     for i in range(k):
+        p = ix(pairs, i)
         dx, dy, dz = at2(directions, i, 0), at2(directions, i, 1), at2(directions, i, 2)
         for c in range(n):
             rows[i * n + c] = (
-                _row(J, support, ix(other, i), at2(other_points, i, 0), at2(other_points, i, 1),
+                _row(J, support, ix(other, p), at2(other_points, i, 0), at2(other_points, i, 1),
                      at2(other_points, i, 2), dx, dy, dz, c)
-                - _row(J, support, ix(body, i), at2(body_points, i, 0), at2(body_points, i, 1),
+                - _row(J, support, ix(body, p), at2(body_points, i, 0), at2(body_points, i, 1),
                        at2(body_points, i, 2), dx, dy, dz, c))
     return out
 
@@ -1039,7 +1045,13 @@ def summary(measured_, values_, pair_group_, lower_, delta_, has_pairs, reach_, 
     _pair_distances(dp(d_min_), lower, f1(delta_), b1(has_pairs), f1(reach_), dp(distance_),
                     bp(exact_), count)
     k = _contacts(group, values, dp(d_min_), detection, band, lp(chosen_), lp(rank_))
-    return group_, d_min_, distance_, exact_, chosen_[:k], rank_[:k]
+    pairs_, distances_, groups_ = _new(cnp.NPY_INT64, k), _new(cnp.NPY_DOUBLE, k), _new(cnp.NPY_INT64, k)
+    cdef int64_t* chosen = lp(chosen_)
+    for i in range(k):  # the contacts' collision pairs, distances and monitored pairs
+        lp(pairs_)[i] = ix(measured, chosen[i])
+        dp(distances_)[i] = at1(values, chosen[i])
+        lp(groups_)[i] = group.p[chosen[i]]
+    return group_, d_min_, distance_, exact_, pairs_, distances_, groups_, rank_[:k]
 
 
 def body_poses(joints_, body_joint_, local_):

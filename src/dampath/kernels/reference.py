@@ -28,14 +28,17 @@ def point_rows(
 def pair_rows(
     J: np.ndarray,
     support: np.ndarray,
-    body: np.ndarray,
+    body_joint: np.ndarray,
+    other_joint: np.ndarray,
+    pairs: np.ndarray,
     body_points: np.ndarray,
-    other: np.ndarray,
     other_points: np.ndarray,
     directions: np.ndarray,
 ) -> np.ndarray:
-    """``d^T (J_other(p_other) - J_body(p_body))`` (k, n): :func:`point_rows` of the other
+    """``d^T (J_other(p_other) - J_body(p_body))`` (k, n) of k pairs (indices ``pairs`` into
+    the joint tables ``body_joint`` and ``other_joint``): :func:`point_rows` of the other
     side minus that of the body (a side on joint 0, the world, has no support: zero)."""
+    body, other = body_joint[pairs], other_joint[pairs]
     return point_rows(J, support, other, other_points, directions) - point_rows(
         J, support, body, body_points, directions
     )
@@ -363,12 +366,13 @@ def summary(
     """What one measurement gives, in one call: of the collision pairs ``measured`` (at
     ``values``), their monitored pairs ``group`` (``pair_group[measured]``); per monitored
     pair (P = ``lower.size``) its minimum ``d_min`` (:func:`group_minima`), its
-    ``distance`` and ``exact`` flag (:func:`pair_distances`); the contacts ``chosen`` and
-    their ``rank`` (:func:`contacts`)."""
+    ``distance`` and ``exact`` flag (:func:`pair_distances`); the contacts
+    (:func:`contacts`): their collision pairs, distances, monitored pairs and ranks."""
     group = pair_group[measured]
     d_min = group_minima(group, values, lower.size)
     distance, exact = pair_distances(d_min, lower, delta, has_pairs, reach)
-    return group, d_min, distance, exact, *contacts(group, values, d_min, detection, band)
+    chosen, rank = contacts(group, values, d_min, detection, band)
+    return group, d_min, distance, exact, measured[chosen], values[chosen], group[chosen], rank
 
 
 def body_poses(joints: np.ndarray, body_joint: np.ndarray, local: np.ndarray) -> np.ndarray:
