@@ -136,7 +136,7 @@ def test_candidates_are_left_out_only_when_no_contact_and_often():
     q, offered, left = start.q, 0, 0
     for k in range(600):
         pose, twist = scenario.path.at(k * scenario.dt)
-        candidates = engine._candidates.copy()
+        candidates = engine.lookout.candidates.copy()
         result = qp.step(q, twist, scenario.dt, target=pose)
         left_out = np.setdiff1d(np.flatnonzero(candidates), engine.narrow.measured)
         if left_out.size:

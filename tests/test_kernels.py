@@ -135,38 +135,45 @@ def test_group_minima_contacts_and_ranks(entries):
         assert reference.ranks(group, values)[order].tolist() == list(range(1, members.size + 1))
 
 
-def test_look_and_settle_on_the_channel_head(engine, rng):
-    """The broad phase's looks and the settling of candidates, on the real engine's arrays."""
-    broad, count = engine.broad, len(engine.names)
-    starts, stops = engine._start, engine._stop
-    scene_groups = np.flatnonzero((starts < stops) & ~engine._is_self_group)
-    for _ in range(10):
-        q = engine.robot.random_configuration(rng)
-        state = __import__("dampath").TickState(engine.robot).update(q)
+def test_the_lookout_as_the_reference_on_the_channel_head(engine, rng):
+    """The looks at due pairs and the settling of candidates, native against reference, on
+    the real engine's arrays: the same pairs to measure, the same candidates, the same
+    records of the looks (bounds, flags, poses), at random configurations in turn."""
+    count = len(engine.names)
+    has = engine._start < engine._stop
+    looks = engine.coherence
+    made = []
+    for m in (native, reference):
+        coherence = tuple(
+            a.copy() for a in (looks.second, looks.side_body, looks.rotation, looks.translation)
+        ) + (np.full(count, -np.inf), np.zeros(count, bool))
+        records = m.Records(
+            engine.pairs.body, engine.pairs.is_self, engine.pairs.group, np.full(9, 0.3), count
+        )
+        args = (engine._start, engine._stop, engine._is_self_group, engine.broad.arrays())
+        lookout = m.Lookout(*args, coherence, records, 0.005, 0.02, 0.1, True)
+        made.append((lookout, coherence, records))
+    state = __import__("dampath").TickState(engine.robot)
+    for _ in range(8):
+        state.update(engine.robot.random_configuration(rng))
         poses = state.poses[engine._body_joint] @ engine._body_local
         placed = (poses[:, :3, :3], poses[:, :3, 3])
-        args = (broad.ends, broad.body, broad.outer, broad.inner, broad.centres, broad.radii)
-        wanted_a, wanted_b = (
-            np.zeros(engine._candidates.size, bool),
-            np.zeros(engine._candidates.size, bool),
-        )
-        a = native.look(*placed, *args, starts, stops, scene_groups, 0.005, 0.02, 0.1, wanted_a)
-        b = reference.look(*placed, *args, starts, stops, scene_groups, 0.005, 0.02, 0.1, wanted_b)
-        assert np.allclose(a[0], b[0], atol=1e-12) and np.array_equal(a[1], b[1])
-        assert np.array_equal(wanted_a, wanted_b)
-        active = np.flatnonzero(wanted_a)
-        values = rng.uniform(0.0, 0.3, size=active.size)
-        group = engine.pairs.group[active]
+        due = np.flatnonzero(has & (rng.random(count) < 0.6))
+        steady = np.flatnonzero(rng.random(len(engine.pairs.group)) < 0.01)
+        found = [lookout.look(due, *placed, steady) for lookout, _, _ in made]
+        assert np.array_equal(*found)
+        measured = found[0]
+        values = rng.uniform(0.0, 0.3, size=measured.size)
+        group = engine.pairs.group[measured]
         d_min = reference.group_minima(group, values, count)
-        looked = np.unique(group)
-        cand_a, cand_b = np.ones_like(wanted_a), np.ones_like(wanted_b)
-        near_a = native.settle(
-            looked, active, values, group, d_min, 0.005, 0.02, 0.1, starts, stops, cand_a
-        )
-        near_b = reference.settle(
-            looked, active, values, group, d_min, 0.005, 0.02, 0.1, starts, stops, cand_b
-        )
-        assert np.array_equal(near_a, near_b) and np.array_equal(cand_a, cand_b)
+        settled = []
+        for lookout, _, records in made:
+            records.record(measured, values, *placed)  # as the engine does after measuring
+            settled.append(lookout.settle(due, measured, values, group, d_min, *placed))
+        assert np.array_equal(*settled)
+        assert np.array_equal(made[0][0].candidates, made[1][0].candidates)
+        for a, b in zip(made[0][1], made[1][1], strict=True):  # bounds to rounding
+            assert np.allclose(a, b, rtol=0, atol=1e-12, equal_nan=True)
 
 
 @settings(max_examples=50, deadline=None)
@@ -383,15 +390,15 @@ def test_stack_rows_as_the_reference(seed, sizes):
 @settings(max_examples=50, deadline=None)
 @given(seeds, st.integers(1, 10))
 def test_pairs_of_and_looked_as_the_reference(seed, groups):
-    """The collision pairs of random groups, and a look recorded at random pairs (some of two
-    bodies): native and reference write the same poses, bounds and flags."""
+    """The collision pairs of random groups (the reference's, against their definition),
+    and a look recorded at random pairs (some of two bodies): native and reference write
+    the same poses, bounds and flags."""
     rng = np.random.default_rng(seed)
     sizes = rng.integers(0, 4, size=groups)
     stops = np.cumsum(sizes).astype(np.int64)
     starts = (stops - sizes).astype(np.int64)
     chosen = np.sort(rng.choice(groups, size=rng.integers(0, groups + 1), replace=False))
-    got = native.pairs_of(starts, stops, chosen)
-    assert np.array_equal(got, reference.pairs_of(starts, stops, chosen))
+    got = reference.pairs_of(starts, stops, chosen)
     assert got.tolist() == [c for g in chosen.tolist() for c in range(starts[g], stops[g])]
     second = np.where(rng.random(groups) < 0.3, groups + np.arange(groups), -1)
     side_body = rng.integers(0, 5, size=2 * groups)

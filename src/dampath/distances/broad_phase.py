@@ -1,12 +1,12 @@
 """The broad phase: cheap bounds that pick which collision pairs of a monitored pair are worth
-measuring (the arithmetic is :func:`dampath.kernels.look`)."""
+measuring (its arrays; the arithmetic is in :class:`dampath.kernels.Lookout`, and
+:func:`dampath.kernels.reference.look` in numpy)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pinocchio as pin
 
-from dampath import kernels
 from dampath.distances.pairs import PairTable
 from dampath.distances.shapes import body_bounds
 from dampath.scene import Solid
@@ -31,9 +31,6 @@ class BroadPhase:
         bodies: list[pin.GeometryObject],
         solids: list[Solid],
         pairs: PairTable,
-        band: float,
-        margin: float,
-        detection: float,
     ) -> None:
         count = int(np.sum(~pairs.is_self))  # scene pairs come first
         identity = pin.SE3.Identity()
@@ -47,33 +44,9 @@ class BroadPhase:
             np.array([s.centre for s in solids]).reshape(-1, 3)[solid]
         )
         self.radii = np.array([s.radius for s in solids])[solid]
-        self.band, self.margin, self.detection = band, margin, detection
 
-    def look(
-        self,
-        placed: tuple[np.ndarray, np.ndarray],
-        starts: np.ndarray,
-        stops: np.ndarray,
-        groups: np.ndarray,
-        wanted: np.ndarray,
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """For the scene monitored pairs ``groups`` (their collision pairs
-        ``starts[g]:stops[g]``), with the bodies at ``placed`` (rotations, translations):
-        each one's best lower bound and whether it is far; the candidates of the others are
-        set in ``wanted``."""
-        return kernels.look(
-            *placed,
-            self.ends,
-            self.body,
-            self.outer,
-            self.inner,
-            self.centres,
-            self.radii,
-            starts,
-            stops,
-            groups,
-            self.band,
-            self.margin,
-            self.detection,
-            wanted,
-        )
+    def arrays(self) -> tuple[np.ndarray, ...]:
+        """Per scene collision pair: its body's core segment ``ends`` (per body, (B, 2, 3)),
+        ``body``, ``outer`` and ``inner`` radii, the solid's ``centres`` (k, 3) and ``radii``:
+        what :class:`dampath.kernels.Lookout` bounds the due pairs with."""
+        return self.ends, self.body, self.outer, self.inner, self.centres, self.radii

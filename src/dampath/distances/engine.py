@@ -82,9 +82,7 @@ class DistanceEngine:
         )
         self.geometry = geometry
         self.narrow = narrow_phase(geometry, self.n_bodies, self.pairs)
-        self.broad = BroadPhase(
-            bodies, self.solids, self.pairs, self.seam_band, self.margin, self.detection_distance
-        )
+        self.broad = BroadPhase(bodies, self.solids, self.pairs)
         self._joint = np.array([o.parentJoint for o in geometry.geometryObjects])
         self._body_joint = self._joint[: self.n_bodies]
         self._pair_joints = self._joint[np.stack([self.pairs.body, self.pairs.other])]  # (2, C)
@@ -119,10 +117,22 @@ class DistanceEngine:
         self.coherence.looked(empty, *zeros, pairs.reach[empty], False)
         self._is_self_group = np.zeros(count, dtype=bool)
         self._is_self_group[pairs.group[pairs.is_self]] = True
-        self._candidates = np.zeros(len(pairs.group), dtype=bool)
-        self._candidate_list = np.zeros(0, dtype=np.int64)  # flatnonzero(_candidates)
+        self._candidate_list = np.zeros(0, dtype=np.int64)  # the lookout's candidates
         # per collision pair: its distance at its last measurement, its body's pose then
         self.records = kernels.Records(pairs.body, pairs.is_self, pairs.group, extent, count)
+        c = self.coherence
+        self.lookout = kernels.Lookout(
+            self._start,
+            self._stop,
+            self._is_self_group,
+            self.broad.arrays(),
+            (c.second, c.side_body, c.rotation, c.translation, c.lower, c.near),
+            self.records,
+            self.seam_band,
+            self.margin,
+            self.detection_distance,
+            self.coherent,
+        )
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -158,11 +168,8 @@ class DistanceEngine:
             measured = self.records.skip(self._candidate_list, *placed, self.seam_band)
         else:
             due, measured = np.flatnonzero(self._has_pairs), self._candidate_list
-        if due.size:
-            wanted = np.zeros(self._candidates.size, dtype=bool)
-            wanted[measured] = True
-            self._look(due, placed, wanted)
-            measured = np.flatnonzero(wanted)
+        if due.size:  # the broad phase's bounds for them, in one call
+            measured = self.lookout.look(due, *placed, measured)
             delta[due] = 0.0  # just looked at
         values = self.narrow.measure(measured)
         self.records.record(measured, values, *placed)
@@ -178,9 +185,9 @@ class DistanceEngine:
             self.seam_band,
         )
         group, d_min, distance, exact, contacts, contact_distance, contact_group, rank = summary
-        if due.size:
-            self._settle(due, measured, values, group, d_min, placed)
-            self._candidate_list = np.flatnonzero(self._candidates)
+        if due.size:  # near (with candidates) or far, recorded so
+            looked = (due, measured, values, group, d_min, *placed)
+            self._candidate_list = self.lookout.settle(*looked)
         p_body, p_other, normal = self.narrow.witnesses(contacts)
         return DistanceReport(
             names=self.pairs.names,
@@ -195,53 +202,6 @@ class DistanceEngine:
             contact_normal=normal,
             rows=self._rows(state, contacts, p_body, p_other, normal),
         )
-
-    def _look(
-        self, due: np.ndarray, placed: tuple[np.ndarray, np.ndarray], wanted: np.ndarray
-    ) -> None:
-        """Bound the collision pairs of the monitored pairs ``due``: those that may be within
-        the detection distance and the margin are measured (``wanted``), the others are
-        recorded as far with their lower bound."""
-        looked = kernels.pairs_of(self._start, self._stop, due)
-        wanted[looked] = False
-        self._candidates[looked] = False  # a pair found far keeps none; settle sets the rest
-        two = self._is_self_group[due]
-        wanted[self._start[due[two]]] = True  # a pair of two bodies: one pair, measured
-        scene = due[~two]
-        if scene.size:
-            lower, far = self.broad.look(placed, self._start, self._stop, scene, wanted)
-            self.coherence.looked(scene[far], *placed, lower[far], False)
-        if self.coherent:  # of the new candidates, those that their records rule out
-            fresh = looked[wanted[looked]]
-            wanted[fresh] = False
-            wanted[self.records.skip(fresh, *placed, self.seam_band + self.margin)] = True
-
-    def _settle(
-        self,
-        due: np.ndarray,
-        active: np.ndarray,
-        values: np.ndarray,
-        group: np.ndarray,
-        d_min: np.ndarray,
-        placed: tuple[np.ndarray, np.ndarray],
-    ) -> None:
-        """After measuring: each measured pair of ``due`` is near (keeps as candidates its
-        collision pairs within the margin of its nearest) or far."""
-        looked = due[np.isfinite(d_min[due])]
-        near = kernels.settle(
-            looked,
-            active,
-            values,
-            group,
-            d_min,
-            self.seam_band,
-            self.margin,
-            self.detection_distance,
-            self._start,
-            self._stop,
-            self._candidates,
-        )
-        self.coherence.looked(looked, *placed, d_min[looked], near)
 
     def _rows(
         self,

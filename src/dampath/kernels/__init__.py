@@ -32,13 +32,11 @@ manipulability = implementation.manipulability
 potential = implementation.potential
 displacement = implementation.displacement
 due = implementation.due
-look = implementation.look
 misses = implementation.misses
 pose_fault = implementation.pose_fault
-settle = implementation.settle
-pairs_of = implementation.pairs_of
 looked = implementation.looked
 Records = implementation.Records
+Lookout = implementation.Lookout
 group_minima = implementation.group_minima
 summary = implementation.summary
 body_poses = implementation.body_poses
@@ -61,6 +59,7 @@ daqp_rows = implementation.daqp_rows
 
 __all__ = [
     "NATIVE",
+    "Lookout",
     "Records",
     "above",
     "body_poses",
@@ -77,12 +76,10 @@ __all__ = [
     "group_minima",
     "homogeneous",
     "log3",
-    "look",
     "looked",
     "manipulability",
     "misses",
     "pair_rows",
-    "pairs_of",
     "point_rows",
     "pose_fault",
     "pose_error",
@@ -90,7 +87,6 @@ __all__ = [
     "potential",
     "reference",
     "residual_norm",
-    "settle",
     "stack_rows",
     "summary",
     "violations",

@@ -1073,46 +1073,6 @@ def body_poses(joints_, body_joint_, local_):
     return out
 
 
-def look(rotations, translations, ends_, body_, outer_, inner_, centres_, radii_, starts_,
-         stops_, groups_, double band, double margin, double detection, wanted):
-    cdef F3 R = f3(rotations), ends = f3(ends_)
-    cdef F2 T = f2(translations), centres = f2(centres_)
-    cdef I1 body = i1(body_), starts = i1(starts_), stops = i1(stops_), groups = i1(groups_)
-    cdef F1 outer = f1(outer_), inner = f1(inner_), radii = f1(radii_)
-    cdef B1 mark = b1(wanted)
-    cdef Py_ssize_t count = groups.n, a, c, most = 0
-    cdef int64_t g
-    for a in range(count):
-        g = ix(groups, a)
-        most = max(most, ix(stops, g) - ix(starts, g))
-    lower_out, far_out = _new(cnp.NPY_DOUBLE, count), np.zeros(count, dtype=bool)
-    scratch = _new(cnp.NPY_DOUBLE, most)
-    cdef double* best_lower = dp(lower_out)
-    cdef double* lows = dp(scratch)  # the lower bounds of a group's pairs
-    cdef unsigned char* far = bp(far_out)
-    cdef double lo, up, best_up
-    for a in range(count):
-        g = ix(groups, a)
-        best_lower[a] = INFINITY
-        best_up = INFINITY
-        for c in range(ix(starts, g), ix(stops, g)):  # the group's bounds, its best ones
-            lo, up = _bounds(R, T, ends, ix(body, c), at1(outer, c), at1(inner, c),
-                             at2(centres, c, 0), at2(centres, c, 1), at2(centres, c, 2),
-                             at1(radii, c))
-            lows[c - ix(starts, g)] = lo
-            if lo < best_lower[a]:
-                best_lower[a] = lo
-            if up < best_up:
-                best_up = up
-        if best_lower[a] > detection + margin:
-            far[a] = 1
-            continue
-        for c in range(ix(starts, g), ix(stops, g)):  # the candidates
-            if lows[c - ix(starts, g)] <= best_up + band + margin:
-                mark.p[c * mark.s] = 1
-    return lower_out, far_out
-
-
 cdef inline (double, double) _bounds(F3 R, F2 T, F3 ends, int64_t b, double outer,
                                      double inner, double cx, double cy, double cz,
                                      double radius) noexcept nogil:
@@ -1142,68 +1102,53 @@ cdef inline (double, double) _bounds(F3 R, F2 T, F3 ends, int64_t b, double oute
     return d_seg - outer - radius, upper
 
 
-def settle(groups_, active_, values_, group_, d_min_, double band, double margin,
-           double detection, starts_, stops_, candidates):
-    cdef I1 groups = i1(groups_), active = i1(active_), group = i1(group_)
-    cdef I1 starts = i1(starts_), stops = i1(stops_)
-    cdef F1 values = f1(values_), d_min = f1(d_min_)
-    cdef B1 mark = b1(candidates)  # cleared, then the near ones
-    cdef Py_ssize_t count = groups.n, a, c, i
-    cdef int64_t g
-    near_out, keep_out = np.zeros(count, dtype=bool), np.zeros(d_min.n, dtype=bool)
-    cdef unsigned char* near = bp(near_out)
-    cdef unsigned char* keep = bp(keep_out)
-    for a in range(count):
-        g = ix(groups, a)
-        for c in range(ix(starts, g), ix(stops, g)):
-            mark.p[c * mark.s] = 0
-        if at1(d_min, g) <= detection + margin:
-            near[a] = 1
-            keep[g] = 1
-    for i in range(active.n):
-        g = ix(group, i)
-        if keep[g] and at1(values, i) <= at1(d_min, g) + band + margin:
-            mark.p[ix(active, i) * mark.s] = 1
-    return near_out
+cdef struct Looks:  # the coherence's record of the last looks (its arrays, written in place)
+    I1 second, side_body
+    F3 R_to
+    F2 T_to
+    F1 lower_to
+    B1 near_to
 
 
-def pairs_of(starts_, stops_, groups_):
-    cdef I1 starts = i1(starts_), stops = i1(stops_), groups = i1(groups_)
-    cdef Py_ssize_t total = 0, a, n = 0
-    cdef int64_t c
-    for a in range(groups.n):
-        total += ix(stops, ix(groups, a)) - ix(starts, ix(groups, a))
-    out = _new(cnp.NPY_INT64, total)
-    cdef int64_t* pairs = lp(out)
-    for a in range(groups.n):
-        for c in range(ix(starts, ix(groups, a)), ix(stops, ix(groups, a))):
-            pairs[n] = c
-            n += 1
-    return out
+cdef Looks _looks(second_, side_body_, rotation_ref, translation_ref, lower_ref, near_ref) except *:
+    cdef Looks looks
+    looks.second, looks.side_body = i1(second_), i1(side_body_)
+    looks.R_to, looks.T_to = f3(rotation_ref), f2(translation_ref)
+    looks.lower_to, looks.near_to = f1(lower_ref), b1(near_ref)
+    return looks
+
+
+cdef void _look_at(Looks* looks, int64_t g, double lower, bint near, F3 R, F2 T) noexcept nogil:
+    """Record a look at monitored pair g: its bound and flag, its sides' bodies' poses."""
+    cdef Py_ssize_t i, j, side
+    cdef int64_t b, s
+    looks.lower_to.p[g * looks.lower_to.s] = lower
+    looks.near_to.p[g * looks.near_to.s] = near
+    for side in range(2):  # the pair's side g, and its second side, if any
+        s = g if side == 0 else ix(looks.second, g)
+        if s < 0:
+            continue
+        b = ix(looks.side_body, s)
+        for i in range(3):
+            looks.T_to.p[s * looks.T_to.s0 + i * looks.T_to.s1] = at2(T, b, i)
+            for j in range(3):
+                looks.R_to.p[s * looks.R_to.s0 + i * looks.R_to.s1 + j * looks.R_to.s2] = \
+                    at3(R, b, i, j)
 
 
 def looked(pairs_, lower_, near_, second_, side_body_, rotations, translations, rotation_ref,
            translation_ref, lower_ref, near_ref):
-    cdef I1 pairs = i1(pairs_), second = i1(second_), side_body = i1(side_body_)
-    cdef F1 lower = f1(lower_), lower_to = f1(lower_ref)
-    cdef B1 near = b1(near_), near_to = b1(near_ref)
-    cdef F3 R = f3(rotations), R_to = f3(rotation_ref)
-    cdef F2 T = f2(translations), T_to = f2(translation_ref)
-    cdef Py_ssize_t a, i, j, side
-    cdef int64_t g, b, s
+    cdef I1 pairs = i1(pairs_)
+    cdef F1 lower = f1(lower_)
+    cdef B1 near = b1(near_)
+    cdef F3 R = f3(rotations)
+    cdef F2 T = f2(translations)
+    cdef Looks looks = _looks(second_, side_body_, rotation_ref, translation_ref, lower_ref,
+                              near_ref)
+    cdef Py_ssize_t a
+    _need(lower.n == pairs.n and near.n == pairs.n, "looked: pairs, lower, near do not fit")
     for a in range(pairs.n):
-        g = ix(pairs, a)
-        lower_to.p[g * lower_to.s] = at1(lower, a)
-        near_to.p[g * near_to.s] = near.p[a * near.s]
-        for side in range(2):  # the pair's side g, and its second side, if any
-            s = g if side == 0 else ix(second, g)
-            if s < 0:
-                continue
-            b = ix(side_body, s)
-            for i in range(3):
-                T_to.p[s * T_to.s0 + i * T_to.s1] = at2(T, b, i)
-                for j in range(3):
-                    R_to.p[s * R_to.s0 + i * R_to.s1 + j * R_to.s2] = at3(R, b, i, j)
+        _look_at(&looks, ix(pairs, a), at1(lower, a), near.p[a * near.s], R, T)
 
 
 def pose_fault(const double[:, :] pose, double reach, double orthonormal):
@@ -1339,3 +1284,147 @@ def due(delta_, near_, lower_, has_pairs, double margin, double detection):
             chosen[n] = g
             n += 1
     return out[:n]
+
+
+cdef class Lookout:
+    cdef object _keep  # the arrays below point into
+    cdef I1 starts, stops, body
+    cdef B1 two, cand, wanted
+    cdef F3 ends
+    cdef F2 centres
+    cdef F1 outer, inner, radii
+    cdef Looks looks
+    cdef Records records
+    cdef double band, margin, detection
+    cdef bint coherent
+    cdef Py_ssize_t most  # the most collision pairs of one monitored pair
+    cdef object candidates_array
+
+    def __init__(self, starts, stops, two, broad, coherence, Records records, double band,
+                 double margin, double detection, bint coherent):
+        ends, body, outer, inner, centres, radii = broad
+        self.starts, self.stops, self.two = i1(starts), i1(stops), b1(two)
+        _need(self.stops.n == self.starts.n and self.two.n == self.starts.n,
+              "Lookout: starts, stops and two do not fit")
+        self.ends, self.body, self.centres = f3(ends), i1(body), f2(centres)
+        self.outer, self.inner, self.radii = f1(outer), f1(inner), f1(radii)
+        second, side_body, rotation_ref, translation_ref, lower_ref, near_ref = coherence
+        self.looks = _looks(second, side_body, rotation_ref, translation_ref, lower_ref, near_ref)
+        self.records = records
+        self.band, self.margin, self.detection, self.coherent = band, margin, detection, coherent
+        cdef Py_ssize_t g, count = 0
+        self.most = 0
+        for g in range(self.starts.n):
+            count = max(count, ix(self.stops, g))
+            self.most = max(self.most, ix(self.stops, g) - ix(self.starts, g))
+        self.candidates_array = np.zeros(count, dtype=bool)
+        wanted = np.zeros(count, dtype=bool)
+        self.cand, self.wanted = b1(self.candidates_array), b1(wanted)
+        self._keep = (starts, stops, two, broad, coherence, wanted)
+
+    @property
+    def candidates(self):
+        return self.candidates_array
+
+    def look(self, due_, rotations, translations, measured_):
+        cdef I1 due = i1(due_), measured = i1(measured_)
+        cdef F3 R = f3(rotations)
+        cdef F2 T = f2(translations)
+        cdef unsigned char* wanted = self.wanted.p
+        cdef unsigned char* candidates = self.cand.p
+        cdef Py_ssize_t count = self.wanted.n, a, c, n_fresh = 0, start, stop
+        cdef int64_t g
+        cdef double lo, up, best_lower, best_up
+        lows_ = _new(cnp.NPY_DOUBLE, self.most)
+        cdef double* lows = dp(lows_)  # the lower bounds of a monitored pair's collision pairs
+        for c in range(count):
+            wanted[c] = 0
+        for a in range(measured.n):
+            wanted[ix(measured, a)] = 1
+        for a in range(due.n):
+            g = ix(due, a)
+            start, stop = ix(self.starts, g), ix(self.stops, g)
+            for c in range(start, stop):
+                wanted[c] = candidates[c] = 0
+            if self.two.p[g * self.two.s]:  # a pair of two bodies: one pair, measured
+                wanted[start] = 1
+                continue
+            best_lower = best_up = INFINITY
+            for c in range(start, stop):  # the broad phase: its bounds, its best ones
+                lo, up = _bounds(R, T, self.ends, ix(self.body, c), at1(self.outer, c),
+                                 at1(self.inner, c), at2(self.centres, c, 0),
+                                 at2(self.centres, c, 1), at2(self.centres, c, 2),
+                                 at1(self.radii, c))
+                lows[c - start] = lo
+                best_lower = lo if lo < best_lower else best_lower
+                best_up = up if up < best_up else best_up
+            if best_lower > self.detection + self.margin:  # far: recorded with its bound
+                _look_at(&self.looks, g, best_lower, False, R, T)
+                continue
+            for c in range(start, stop):  # the candidates
+                if lows[c - start] <= best_up + self.band + self.margin:
+                    wanted[c] = 1
+        if self.coherent:  # of the new candidates, those that their records rule out
+            for a in range(due.n):
+                g = ix(due, a)
+                for c in range(ix(self.starts, g), ix(self.stops, g)):
+                    n_fresh += wanted[c]
+            fresh_ = _new(cnp.NPY_INT64, n_fresh)
+            n_fresh = 0
+            for a in range(due.n):
+                g = ix(due, a)
+                for c in range(ix(self.starts, g), ix(self.stops, g)):
+                    if wanted[c]:
+                        lp(fresh_)[n_fresh] = c
+                        n_fresh += 1
+                        wanted[c] = 0
+            kept_ = self.records.skip(fresh_, rotations, translations, self.band + self.margin)
+            kept = i1(kept_)
+            for a in range(kept.n):
+                wanted[ix(kept, a)] = 1
+        return _chosen(wanted, count)
+
+    def settle(self, due_, measured_, values_, group_, d_min_, rotations, translations):
+        cdef I1 due = i1(due_), measured = i1(measured_), group = i1(group_)
+        cdef F1 values = f1(values_), d_min = f1(d_min_)
+        cdef F3 R = f3(rotations)
+        cdef F2 T = f2(translations)
+        _need(values.n == measured.n and group.n == measured.n and d_min.n == self.starts.n,
+              "Lookout.settle: measured, values, group and d_min do not fit")
+        cdef unsigned char* candidates = self.cand.p
+        keep_ = np.zeros(d_min.n, dtype=bool)
+        cdef unsigned char* keep = bp(keep_)
+        cdef Py_ssize_t a, c, i
+        cdef int64_t g
+        cdef double d
+        cdef bint near
+        for a in range(due.n):
+            g = ix(due, a)
+            d = at1(d_min, g)
+            if not (d - d == 0.0):  # not measured: left as it was
+                continue
+            for c in range(ix(self.starts, g), ix(self.stops, g)):
+                candidates[c] = 0
+            near = d <= self.detection + self.margin
+            keep[g] = near
+            _look_at(&self.looks, g, d, near, R, T)
+        for i in range(measured.n):  # a near pair keeps those within the margin of its nearest
+            g = ix(group, i)
+            if keep[g] and at1(values, i) <= at1(d_min, g) + self.band + self.margin:
+                candidates[ix(measured, i)] = 1
+        return _chosen(candidates, self.cand.n)
+
+
+cdef cnp.ndarray _chosen(const unsigned char* mask, Py_ssize_t count):
+    """The indices (increasing) of the set entries of a mask."""
+    cdef Py_ssize_t c, n = 0
+    for c in range(count):
+        n += mask[c]
+    out = _new(cnp.NPY_INT64, n)
+    cdef int64_t* chosen = lp(out)
+    n = 0
+    for c in range(count):
+        if mask[c]:
+            chosen[n] = c
+            n += 1
+    return out

@@ -571,6 +571,114 @@ def look(
     return best_lower, far
 
 
+class Lookout:
+    """The distance engine's looks at the monitored pairs that are due
+    (:mod:`dampath.distances.engine`), before and after measuring, in one call each.
+
+    Per monitored pair g (P of them): its collision pairs ``starts[g]:stops[g]`` and
+    whether it is a pair of two robot bodies (``two``). The broad phase's arrays per scene
+    collision pair (``ends``, ``body``, ``outer``, ``inner``, ``centres``, ``radii``:
+    :class:`dampath.distances.broad_phase.BroadPhase`, the arithmetic of :func:`look`); the
+    coherence's arrays of the last looks (``second``, ``side_body``, ``rotation_ref``,
+    ``translation_ref``, ``lower_ref``, ``near_ref``: :class:`dampath.distances.coherence.
+    Coherence`), written in place; the engine's ``records`` (:class:`Records`). It holds
+    the candidates: per collision pair, whether it is tracked every tick (``candidates``).
+    ``coherent=False`` rules no fresh candidate out by its record (the reference engine).
+    """
+
+    def __init__(
+        self,
+        starts: np.ndarray,
+        stops: np.ndarray,
+        two: np.ndarray,
+        broad: tuple[np.ndarray, ...],
+        coherence: tuple[np.ndarray, ...],
+        records: Records,
+        band: float,
+        margin: float,
+        detection: float,
+        coherent: bool,
+    ) -> None:
+        self.starts, self.stops, self.two = starts, stops, two
+        self.broad, self.coherence, self.records = broad, coherence, records
+        self.band, self.margin, self.detection, self.coherent = band, margin, detection, coherent
+        self.candidates = np.zeros(int(stops.max(initial=0)), dtype=bool)
+
+    def look(
+        self,
+        due: np.ndarray,
+        rotations: np.ndarray,
+        translations: np.ndarray,
+        measured: np.ndarray,
+    ) -> np.ndarray:
+        """The collision pairs to measure (increasing) when the monitored pairs ``due`` are
+        looked at again, the bodies at (``rotations``, ``translations``), and ``measured``
+        the steady candidates that their records keep: a due pair's collision pairs that
+        may be within the detection distance and the margin are measured, a due scene pair
+        whose bound is beyond it is recorded far (its candidates cleared)."""
+        wanted = np.zeros(self.candidates.size, dtype=bool)
+        wanted[measured] = True
+        looked = pairs_of(self.starts, self.stops, due)
+        wanted[looked] = False
+        self.candidates[looked] = False
+        two = self.two[due]
+        wanted[self.starts[due[two]]] = True  # a pair of two bodies: one pair, measured
+        scene = due[~two]
+        if scene.size:
+            bounds = (self.starts, self.stops, scene, self.band, self.margin, self.detection)
+            lower, far = look(rotations, translations, *self.broad, *bounds, wanted)
+            self._looked(scene[far], rotations, translations, lower[far], np.zeros(far.sum(), bool))
+        if self.coherent:  # of the new candidates, those that their records rule out
+            fresh = looked[wanted[looked]]
+            wanted[fresh] = False
+            band = self.band + self.margin
+            wanted[self.records.skip(fresh, rotations, translations, band)] = True
+        return np.flatnonzero(wanted)
+
+    def settle(
+        self,
+        due: np.ndarray,
+        measured: np.ndarray,
+        values: np.ndarray,
+        group: np.ndarray,
+        d_min: np.ndarray,
+        rotations: np.ndarray,
+        translations: np.ndarray,
+    ) -> np.ndarray:
+        """After measuring the pairs ``measured`` (``values``, their monitored pairs
+        ``group``, the minima ``d_min``): each measured pair of ``due`` is near (keeps as
+        candidates its collision pairs within the margin of its nearest: :func:`settle`) or
+        far, and recorded so. The candidates (increasing)."""
+        looked_at = due[np.isfinite(d_min[due])]
+        near = settle(
+            looked_at,
+            measured,
+            values,
+            group,
+            d_min,
+            self.band,
+            self.margin,
+            self.detection,
+            self.starts,
+            self.stops,
+            self.candidates,
+        )
+        self._looked(looked_at, rotations, translations, d_min[looked_at], near)
+        return np.flatnonzero(self.candidates)
+
+    def _looked(
+        self,
+        pairs: np.ndarray,
+        rotations: np.ndarray,
+        translations: np.ndarray,
+        lower: np.ndarray,
+        near: np.ndarray,
+    ) -> None:
+        """Record looks at the monitored pairs ``pairs`` in the coherence's arrays."""
+        second, side_body, *refs = self.coherence
+        looked(pairs, lower, near, second, side_body, rotations, translations, *refs)
+
+
 def pairs_of(starts: np.ndarray, stops: np.ndarray, groups: np.ndarray) -> np.ndarray:
     """The collision pairs ``starts[g]:stops[g]`` of the groups ``groups``, in order."""
     ranges = [np.arange(starts[g], stops[g]) for g in groups.tolist()]
