@@ -956,15 +956,15 @@ def daqp_rows(G_, h_, A_, b_, ids_, previous_):
         raise ValueError(f"daqp_rows: G {G.n0}x{G.n1}, h ({k},), A {m}x{n}, "
                          f"ids ({ids.n},) do not fit")
     rows_, upper_, lower_ = _new(cnp.NPY_DOUBLE, k + m, n), _new(cnp.NPY_DOUBLE, k + m), _new(cnp.NPY_DOUBLE, k + m)
-    sense_ = np.zeros(k + m, dtype=np.intc)
+    sense_ = _new(cnp.NPY_INT, k + m)
     cdef double* rows = dp(rows_)
     cdef double* upper = dp(upper_)
     cdef double* lower = dp(lower_)
-    cdef int[::1] sense = sense_
+    cdef int* sense = <int*>cnp.PyArray_DATA(sense_)
     for i in range(k):
         for c in range(n):
             rows[i * n + c] = at2(G, i, c)
-        upper[i], lower[i] = at1(h, i), -1e30
+        upper[i], lower[i], sense[i] = at1(h, i), -1e30, 0
         lo, hi = 0, previous.n  # previous is sorted: binary search
         while lo < hi:
             mid = (lo + hi) // 2
