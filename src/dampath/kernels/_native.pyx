@@ -538,14 +538,19 @@ cdef void _log3(const double* Rin, double* out) noexcept nogil:
         out[i] = t * a[i]
 
 
+cdef void _dense(F2 a, double* out) noexcept nogil:
+    """The entries of ``a``, row-major, into ``out``."""
+    cdef Py_ssize_t i, j
+    for i in range(a.n0):
+        for j in range(a.n1):
+            out[a.n1 * i + j] = at2(a, i, j)
+
+
 def log3(R_):
     cdef F2 R = f2(R_)
     _need(R.n0 == 3 and R.n1 == 3, "log3: a 3x3 rotation is needed")
     cdef double Rm[9]
-    cdef int i, j
-    for i in range(3):
-        for j in range(3):
-            Rm[3 * i + j] = at2(R, i, j)
+    _dense(R, Rm)
     out = _new(cnp.NPY_DOUBLE, 3)
     _log3(Rm, dp(out))
     return out
@@ -571,10 +576,7 @@ def pose_error(pose_, target_):
     _need(pose.n0 == 4 and pose.n1 == 4 and target.n0 == 4 and target.n1 == 4,
           "pose_error: two 4x4 poses are needed")
     cdef double P[16]
-    cdef int i, j
-    for i in range(4):
-        for j in range(4):
-            P[4 * i + j] = at2(pose, i, j)
+    _dense(pose, P)
     out = _new(cnp.NPY_DOUBLE, 6)
     _pose_error(P, target, dp(out))
     return out
