@@ -66,8 +66,11 @@ def test_manipulability(seed):
     mask[rng.choice(8, size=int(rng.integers(0, 3)), replace=False)] = 0.0
     value, grad = native.manipulability(J, mask, 2.0, 1e-6)
     expected_value, expected_grad = reference.manipulability(J, mask, 2.0, 1e-6)
-    assert value == pytest.approx(expected_value, rel=1e-10)
-    assert np.allclose(grad, expected_grad, rtol=1e-9, atol=1e-12 * np.abs(expected_grad).max())
+    jac = J * mask  # the two agree to rounding times the conditioning of J J^T
+    tolerance = 1e-15 * np.linalg.cond(jac @ jac.T + 1e-6 * np.eye(6))
+    assert value == pytest.approx(expected_value, rel=max(1e-12, tolerance))
+    scale = np.abs(expected_grad).max()
+    assert np.allclose(grad, expected_grad, rtol=0, atol=max(1e-12, tolerance) * scale)
 
 
 @settings(max_examples=50, deadline=None)

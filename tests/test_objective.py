@@ -128,6 +128,13 @@ def test_a_non_finite_objective_is_refused(kaerot):
     with pytest.raises(dampath.NumericalError, match="non-finite gradient"):
         ik.step(kaerot.neutral(), np.zeros(6), 1e-3)
 
+    class NoValue:
+        def evaluate(self, state):
+            return np.inf, np.zeros(state.robot.n)
+
+    with pytest.raises(dampath.NumericalError, match="NoValue.evaluate gave H = inf"):
+        VelocityIK(kaerot, objectives=[NoValue()]).step(kaerot.neutral(), np.zeros(6), 1e-3)
+
 
 @pytest.mark.parametrize(
     ("gradient", "message"),

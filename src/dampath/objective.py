@@ -21,6 +21,7 @@ J_P the 3 x n point Jacobians.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from typing import Protocol, runtime_checkable
 
@@ -28,7 +29,7 @@ import numpy as np
 
 from dampath import kernels
 from dampath.config import ObjectiveConfig, WeightConfig
-from dampath.errors import ConfigError, InputError, RobotModelError
+from dampath.errors import ConfigError, InputError, NumericalError, RobotModelError
 from dampath.robots.robot import Robot
 from dampath.scene import Payload
 from dampath.state import TickState
@@ -108,8 +109,10 @@ class PayloadPotential:
 
 
 class Checked:
-    """A user's ``objective`` whose answers are checked at every call: H a finite number
-    and grad H of shape (n,), else InputError naming it (the built-ins are not wrapped)."""
+    """A user's ``objective`` whose answers are checked at every call: H a number and grad
+    H an array of shape (n,), else InputError naming it; H not finite is a NumericalError
+    (a non-finite gradient is refused with the tick's rows: :meth:`IKSolver.build`). The
+    built-ins are not wrapped."""
 
     def __init__(self, objective: Objective, n: int) -> None:
         self.objective, self.n = objective, n
@@ -125,6 +128,8 @@ class Checked:
             raise InputError(
                 f"{what}.evaluate gave a gradient of shape {grad.shape}, want ({self.n},)"
             )
+        if not math.isfinite(value):
+            raise NumericalError(f"{what}.evaluate gave H = {value}")
         return value, grad
 
 

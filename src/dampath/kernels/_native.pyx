@@ -1312,6 +1312,12 @@ cdef class Lookout:
         self.outer, self.inner, self.radii = f1(outer), f1(inner), f1(radii)
         second, side_body, rotation_ref, translation_ref, lower_ref, near_ref = coherence
         self.looks = _looks(second, side_body, rotation_ref, translation_ref, lower_ref, near_ref)
+        cdef Py_ssize_t k
+        for k in range(self.looks.side_body.n):
+            _need(0 <= ix(self.looks.side_body, k) < self.ends.n0,
+                  "Lookout: a side's body outside the bodies")
+        for k in range(self.body.n):
+            _need(0 <= ix(self.body, k) < self.ends.n0, "Lookout: a pair's body outside the bodies")
         self.records = records
         self.band, self.margin, self.detection, self.coherent = band, margin, detection, coherent
         cdef Py_ssize_t g, count = 0
@@ -1319,6 +1325,9 @@ cdef class Lookout:
         for g in range(self.starts.n):
             count = max(count, ix(self.stops, g))
             self.most = max(self.most, ix(self.stops, g) - ix(self.starts, g))
+            _need(self.two.p[g * self.two.s] or ix(self.stops, g) <= min(
+                self.body.n, self.outer.n, self.inner.n, self.radii.n, self.centres.n0),
+                "Lookout: a scene pair outside the broad phase's arrays")
         self.candidates_array = np.zeros(count, dtype=bool)
         wanted = np.zeros(count, dtype=bool)
         self.cand, self.wanted = b1(self.candidates_array), b1(wanted)
@@ -1332,6 +1341,7 @@ cdef class Lookout:
         cdef I1 due = i1(due_), measured = i1(measured_)
         cdef F3 R = f3(rotations)
         cdef F2 T = f2(translations)
+        _need(R.n0 == self.ends.n0 and T.n0 == self.ends.n0, "Lookout.look: one pose per body")
         cdef unsigned char* wanted = self.wanted.p
         cdef unsigned char* candidates = self.cand.p
         cdef Py_ssize_t count = self.wanted.n, a, c, n_fresh = 0, start, stop
@@ -1391,8 +1401,9 @@ cdef class Lookout:
         cdef F1 values = f1(values_), d_min = f1(d_min_)
         cdef F3 R = f3(rotations)
         cdef F2 T = f2(translations)
-        _need(values.n == measured.n and group.n == measured.n and d_min.n == self.starts.n,
-              "Lookout.settle: measured, values, group and d_min do not fit")
+        _need(values.n == measured.n and group.n == measured.n and d_min.n == self.starts.n
+              and R.n0 == self.ends.n0 and T.n0 == self.ends.n0,
+              "Lookout.settle: measured, values, group, d_min and the poses do not fit")
         cdef unsigned char* candidates = self.cand.p
         keep_ = np.zeros(d_min.n, dtype=bool)
         cdef unsigned char* keep = bp(keep_)
