@@ -151,7 +151,11 @@ def test_the_lookout_as_the_reference_on_the_channel_head(engine, rng):
             a.copy() for a in (looks.second, looks.side_body, looks.rotation, looks.translation)
         ) + (np.full(count, -np.inf), np.zeros(count, bool))
         records = m.Records(
-            engine.pairs.body, engine.pairs.is_self, engine.pairs.group, np.full(9, 0.3), count
+            engine.pairs.body,
+            engine.pairs.is_self,
+            engine.pairs.group,
+            np.full(engine.n_bodies, 0.3),
+            count,
         )
         args = (engine._start, engine._stop, engine._is_self_group, engine.broad.arrays())
         lookout = m.Lookout(*args, coherence, records, 0.005, 0.02, 0.1, True)

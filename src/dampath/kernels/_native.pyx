@@ -1216,6 +1216,12 @@ cdef class Records:
         self.body, self.is_self, self.group = i1(arrays[0]), b1(arrays[1]), i1(arrays[2])
         self.extent, self.last, self.delta = f1(arrays[3]), f1(arrays[4]), f1(arrays[5])
         self.upper, self.rotation_ref, self.translation_ref = f1(arrays[6]), f3(arrays[7]), f2(arrays[8])
+        cdef Py_ssize_t k
+        _need(self.is_self.n == count and self.group.n == count,
+              "Records: body, is_self and group do not fit")
+        for k in range(count):
+            _need(0 <= ix(self.body, k) < self.extent.n and 0 <= ix(self.group, k) < groups,
+                  "Records: a pair's body outside extent, or its group outside the groups")
 
     def skip(self, candidates_, rotations, translations, double band):
         cdef I1 candidates = i1(candidates_)
