@@ -183,6 +183,24 @@ def test_the_lookout_as_the_reference_on_the_channel_head(engine, rng):
             assert np.allclose(a, b, rtol=0, atol=1e-12, equal_nan=True)
 
 
+def test_the_native_lookout_and_records_refuse_arrays_that_do_not_fit(engine):
+    """Their loops read by index: arrays that do not fit are refused when they are made."""
+    count, looks = len(engine.names), engine.coherence
+    records = native.Records(
+        engine.pairs.body, engine.pairs.is_self, engine.pairs.group, np.ones(engine.n_bodies), count
+    )
+    coherence = [looks.second, looks.side_body, looks.rotation, looks.translation, looks.lower]
+    args = (engine._start, engine._stop, engine._is_self_group, engine.broad.arrays())
+    rest = (records, 0.005, 0.02, 0.1, True)
+    native.Lookout(*args, (*coherence, looks.near.copy()), *rest)  # these fit
+    with pytest.raises(ValueError, match="coherence's arrays do not fit"):
+        native.Lookout(*args, (*coherence, np.zeros(count - 1, bool)), *rest)
+    with pytest.raises(ValueError, match="body outside extent"):
+        native.Records(
+            engine.pairs.body, engine.pairs.is_self, engine.pairs.group, np.ones(2), count
+        )
+
+
 @settings(max_examples=50, deadline=None)
 @given(seeds, st.integers(1, 40))
 def test_records_skip_the_same_pairs(seed, count):

@@ -1322,6 +1322,14 @@ cdef class Lookout:
         for k in range(self.looks.side_body.n):
             _need(0 <= ix(self.looks.side_body, k) < self.ends.n0,
                   "Lookout: a side's body outside the bodies")
+        _need(self.looks.second.n == self.starts.n and self.looks.lower_to.n == self.starts.n
+              and self.looks.near_to.n == self.starts.n
+              and self.looks.R_to.n0 == self.looks.side_body.n
+              and self.looks.T_to.n0 == self.looks.side_body.n,
+              "Lookout: the coherence's arrays do not fit the monitored pairs and their sides")
+        for k in range(self.looks.second.n):
+            _need(ix(self.looks.second, k) < self.looks.side_body.n,
+                  "Lookout: a second side outside the sides")
         for k in range(self.body.n):
             _need(0 <= ix(self.body, k) < self.ends.n0, "Lookout: a pair's body outside the bodies")
         self.records = records
