@@ -592,14 +592,9 @@ def pose_task(poses_, Py_ssize_t joint, placement_, J_, support_, xdot_, double 
           "J (6, n), support (j, n) and xdot (6,) are needed")
     cdef double P[16]
     cdef double error[6]
-    cdef Py_ssize_t i, j, k
-    cdef double acc
-    for i in range(4):  # the frame's pose: the joint's, times the placement
-        for j in range(4):
-            acc = 0.0
-            for k in range(4):
-                acc = acc + at3(poses, joint, i, k) * at2(placement, k, j)
-            P[4 * i + j] = acc
+    cdef Py_ssize_t i
+    cdef F3 local = F3(placement.p, 1, 4, 4, 0, placement.s0, placement.s1)  # one placement
+    _compose(poses, joint, local, 0, P)  # the frame's pose: the joint's, times the placement
     jac_, b_ = _new(cnp.NPY_DOUBLE, 6, J.n1), _new(cnp.NPY_DOUBLE, 6)
     _frame_jacobian(J, support, joint, P[3], P[7], P[11], dp(jac_))
     cdef double* b = dp(b_)
@@ -1056,22 +1051,26 @@ def summary(measured_, values_, pair_group_, lower_, delta_, has_pairs, reach_, 
     return group_, d_min_, distance_, exact_, pairs_, distances_, groups_, rank_[:k]
 
 
+cdef void _compose(F3 joints, int64_t j, F3 local, Py_ssize_t b, double* out) noexcept nogil:
+    """``joints[j] @ local[b]`` (4x4 poses) into ``out``, row-major."""
+    cdef Py_ssize_t r, c, k
+    cdef double acc
+    for r in range(4):
+        for c in range(4):
+            acc = 0.0
+            for k in range(4):
+                acc = acc + at3(joints, j, r, k) * at3(local, b, k, c)
+            out[4 * r + c] = acc
+
+
 def body_poses(joints_, body_joint_, local_):
     cdef F3 joints = f3(joints_), local = f3(local_)
     cdef I1 body_joint = i1(body_joint_)
-    cdef Py_ssize_t count = body_joint.n, b, r, c, k
-    cdef int64_t j
-    cdef double acc
+    cdef Py_ssize_t count = body_joint.n, b
     out = _new(cnp.NPY_DOUBLE, count, 4, 4)
     cdef double* poses = dp(out)
     for b in range(count):
-        j = ix(body_joint, b)
-        for r in range(4):
-            for c in range(4):
-                acc = 0.0
-                for k in range(4):
-                    acc = acc + at3(joints, j, r, k) * at3(local, b, k, c)
-                poses[16 * b + 4 * r + c] = acc
+        _compose(joints, ix(body_joint, b), local, b, poses + 16 * b)
     return out
 
 
