@@ -20,7 +20,8 @@ import qpsolvers
 import dampath
 from dampath.distances import DistanceEngine
 from dampath.errors import MESSAGE_LIMIT, DampathError, RobotModelError, ScenarioError, clip
-from dampath.report import judge, result_folder, summarize, write
+from dampath.job import Job, run_job
+from dampath.report import judge, result_folder, summarize, summarize_job, write, write_job
 from dampath.robots import Robot, UrdfRobot, load_robot, to_kaerot_notation, to_urdf
 from dampath.scenario import Scenario
 from dampath.scenario import run as run_scenario
@@ -128,6 +129,45 @@ def simulate(args: argparse.Namespace) -> tuple[str, int]:
     if failed:
         return table + "\n" + "\n".join(f"dampath: task not followed: {f}" for f in failed), 1
     return table, 0
+
+
+def job(args: argparse.Namespace) -> tuple[str, int]:
+    """Run a job; write summary.json and trajectory.npz; the per-segment table and the
+    exit code."""
+    loaded = Job.from_yaml(args.config)
+    methods = ["qp", "working-set"] if args.method == "both" else [args.method]
+    with result_folder(Path(args.out)) as staging:
+        start, stages = run_job(loaded, methods, _progress(args.quiet))
+        summary = summarize_job(loaded, start, stages)
+        write_job(staging, stages, summary)
+    table = job_table(summary)
+    failed = [
+        f"{row['name']} ({method}): {m['first_problem']}"
+        for row in summary["stages"]
+        for method, m in row["methods"].items()
+        if not m["ok"]
+    ]
+    if failed:
+        return table + "\n" + f"dampath: job not done: {failed[0]} ({len(failed)} stage runs)", 1
+    return table, 0
+
+
+def job_table(summary: dict) -> str:
+    """Per segment and for the whole job: worst error, clearance, violations, agreement."""
+    head = f"{'segment':<16} {'ticks':>7} {'error mm':>9} {'deg':>7} {'clear mm':>9} "
+    head += f"{'limits':>6} {'coll.':>5} {'unsolved':>8} {'same set':>9}  verdict"
+    lines = [head]
+    for name, g in [*summary["segments"].items(), ("whole job", summary)]:
+        ticks = max(m["ticks"] for m in g["methods"].values())
+        same = g.get("fraction_same_sets")
+        lines.append(
+            f"{name:<16} {ticks:>7} {1e3 * g['max_position_error_m']:>9.3f} "
+            f"{np.rad2deg(g['max_orientation_error_rad']):>7.4f} "
+            f"{1e3 * g['min_clearance_m']:>9.2f} {g['joint_limit_violations']:>6} "
+            f"{g['collisions']:>5} {g['unsolved_ticks']:>8} "
+            f"{'-' if same is None else f'{100 * same:.2f} %':>9}  {'ok' if g['ok'] else 'FAILED'}"
+        )
+    return "\n".join(lines)
 
 
 def bench(args: argparse.Namespace) -> str:
@@ -325,6 +365,11 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--via", metavar="ADDRESS", help="tick through dampath serve at ADDRESS")
     run.add_argument("--timeout", type=float, default=5.0, help="s per request with --via (5)")
     run.add_argument("--fps", type=float, default=25.0, help="animation frames per second")
+    work = commands.add_parser("job", help="run a job of stages (install_dam.yaml); write results")
+    work.add_argument("config", help="job YAML file, e.g. configs/install_dam.yaml")
+    work.add_argument("--method", choices=("qp", "working-set", "both"), default="both")
+    work.add_argument("--out", default="results/job", help="output folder (default: results/job)")
+    work.add_argument("--quiet", action="store_true", help="no progress bars")
     pictures = commands.add_parser("animate", help="viewer.html and animation of a run folder")
     pictures.add_argument("folder", help="a folder written by dampath simulate")
     pictures.add_argument("--fps", type=float, default=25.0, help="frames per second (25)")
@@ -365,6 +410,8 @@ def run(args: argparse.Namespace) -> tuple[str, int]:
         return text, 0 if free else 1
     if args.command == "simulate":
         return simulate(args)
+    if args.command == "job":
+        return job(args)
     if args.command == "bench":
         return bench(args), 0
     if args.command == "animate":

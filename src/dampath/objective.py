@@ -108,6 +108,22 @@ class PayloadPotential:
         )
 
 
+class Posture:
+    """H = w / 2 |q - q_r|^2, grad H = w (q - q_r): a pull towards the configuration
+    ``reference`` q_r (n,; m and rad), which its owner moves (a job's transfer, every
+    tick); ``weight`` w > 0 (units of H per rad^2 or m^2)."""
+
+    def __init__(self, weight: float, reference: np.ndarray) -> None:
+        if not (math.isfinite(weight) and weight > 0.0):
+            raise InputError(f"Posture weight must be a finite number > 0, got {weight!r}")
+        self.weight = weight
+        self.reference = np.array(reference, dtype=float)
+
+    def evaluate(self, state: TickState) -> tuple[float, np.ndarray]:
+        gap = state.q - self.reference
+        return 0.5 * self.weight * float(gap @ gap), self.weight * gap
+
+
 class Checked:
     """A user's ``objective`` whose answers are checked at every call: H a number and grad
     H an array of shape (n,), else InputError naming it; H not finite is a NumericalError

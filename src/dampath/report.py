@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from dampath.errors import ScenarioError
+from dampath.job import Job, StageRun
 from dampath.qp import ROW_TOLERANCE
 from dampath.robots.robot import Robot
 from dampath.scenario import Run, Scenario, StartReport
@@ -85,36 +86,41 @@ def transitions(sets: list[tuple]) -> list[list]:
     return sequence
 
 
+def figures(run: Run, verdict: Verdict, rate_hz: float) -> dict:
+    """One run's figures in ``summary.json``: errors, clearance, violations, the working
+    set's transitions and the tick times (us) against the period."""
+    tick_us = 1e6 * run.tick_time
+    period = 1e6 / rate_hz
+    return {
+        "ticks": len(run.times),
+        "max_position_error_m": float(run.position_error.max()),
+        "max_orientation_error_rad": float(run.orientation_error.max()),
+        "min_clearance_m": float(run.clearance.min()),
+        "joint_limit_violations": len(verdict.limits),
+        "collisions": len(verdict.collisions),
+        "unsolved_ticks": len(verdict.unsolved),
+        "working_set_transitions": transitions(run.active),
+        "working_set_transitions_by_name": transitions(run.active_names),
+        "tick_time_us": {
+            "median": float(np.median(tick_us)),
+            "p95": float(np.percentile(tick_us, 95)),
+            "p99": float(np.percentile(tick_us, 99)),
+            "max": float(np.max(tick_us)),
+            "period": period,
+            "overruns": int(np.sum(tick_us > period)),
+        },
+        "overruns": int(np.sum(tick_us > period)),
+        "ok": verdict.ok,
+        "first_problem": None if verdict.ok else verdict.first_problem(),
+    }
+
+
 def summarize(
     runs: list[Run], verdicts: list[Verdict], start: StartReport, scenario: Scenario
 ) -> dict:
     """The summary.json content: the worst figures over the runs, then per method."""
-
-    def per_method(run: Run, verdict: Verdict) -> dict:
-        tick_us = 1e6 * run.tick_time
-        return {
-            "ticks": len(run.times),
-            "max_position_error_m": float(run.position_error.max()),
-            "max_orientation_error_rad": float(run.orientation_error.max()),
-            "min_clearance_m": float(run.clearance.min()),
-            "joint_limit_violations": len(verdict.limits),
-            "collisions": len(verdict.collisions),
-            "unsolved_ticks": len(verdict.unsolved),
-            "working_set_transitions": transitions(run.active),
-            "working_set_transitions_by_name": transitions(run.active_names),
-            "tick_time_us": {
-                "median": float(np.median(tick_us)),
-                "p95": float(np.percentile(tick_us, 95)),
-                "p99": float(np.percentile(tick_us, 99)),
-                "max": float(np.max(tick_us)),
-                "period": 1e6 / scenario.config.rate_hz,
-                "overruns": int(np.sum(tick_us > 1e6 / scenario.config.rate_hz)),
-            },
-            "ok": verdict.ok,
-            "first_problem": None if verdict.ok else verdict.first_problem(),
-        }
-
-    methods = {run.method: per_method(run, v) for run, v in zip(runs, verdicts, strict=True)}
+    rate = scenario.config.rate_hz
+    methods = {run.method: figures(run, v, rate) for run, v in zip(runs, verdicts, strict=True)}
     worst = list(methods.values())
     summary = {
         "scenario": str(scenario.source.resolve()),
@@ -123,32 +129,129 @@ def summarize(
         "ticks": scenario.ticks,
         "duration_s": scenario.path.duration,
         "rate_hz": scenario.config.rate_hz,
-        "max_position_error_m": max(m["max_position_error_m"] for m in worst),
-        "max_orientation_error_rad": max(m["max_orientation_error_rad"] for m in worst),
-        "min_clearance_m": min(m["min_clearance_m"] for m in worst),
-        "joint_limit_violations": sum(m["joint_limit_violations"] for m in worst),
-        "collisions": sum(m["collisions"] for m in worst),
+        **worst_of(worst),
         "working_set_transitions": worst[0]["working_set_transitions"],
-        "ok": all(m["ok"] for m in worst),
-        "start": {
-            "q": start.q.tolist(),
-            "working_set": list(start.working_set),
-            "working_set_names": list(start.working_names),
-            "position_error_m": start.position_error,
-            "orientation_error_rad": start.orientation_error,
-            "boundary_residual": start.boundary_residual,
-            "projected_gradient": start.projected_gradient,
-            "multipliers": list(start.multipliers),
-            "second_order_min_eigenvalue": start.second_order,
-            "clearance_m": start.clearance,
-            "conditions_hold": start.conditions_hold(),
-        },
+        "start": start_figures(start),
         "methods": methods,
     }
     shadowed = [run.agreement for run in runs if run.agreement is not None]
     if shadowed:
         summary["agreement"] = shadowed[0].summary()
     return summary
+
+
+def worst_of(figures: list[dict]) -> dict:
+    """The worst of several runs' figures: the largest errors, the smallest clearance, the
+    sums of violations, collisions and unsolved ticks; ok when all are."""
+    return {
+        "max_position_error_m": max(m["max_position_error_m"] for m in figures),
+        "max_orientation_error_rad": max(m["max_orientation_error_rad"] for m in figures),
+        "min_clearance_m": min(m["min_clearance_m"] for m in figures),
+        "joint_limit_violations": sum(m["joint_limit_violations"] for m in figures),
+        "collisions": sum(m["collisions"] for m in figures),
+        "unsolved_ticks": sum(m["unsolved_ticks"] for m in figures),
+        "overruns": sum(m["overruns"] for m in figures),
+        "ok": all(m["ok"] for m in figures),
+    }
+
+
+def summarize_job(job: Job, start: StartReport, stages: list[StageRun]) -> dict:
+    """A job's summary.json: per stage (per method, and the two methods' agreement), per
+    segment and for the whole job, each method's worst figures and their worst."""
+    rate = job.config.rate_hz
+    rows = []
+    for stage in stages:
+        methods = {
+            run.method: figures(run, judge(run, job.robot, stage.scenario), rate)
+            for run in stage.runs
+        }
+        row = {
+            "name": stage.config.name,
+            "segment": stage.config.segment,
+            "holds": stage.config.holds,
+            "seated": list(stage.config.seated),
+            "kind": "path" if stage.config.path is not None else "transfer",
+            "duration_s": stage.scenario.path.duration,
+            "methods": methods,
+        }
+        shadowed = [run.agreement for run in stage.runs if run.agreement is not None]
+        if shadowed:
+            row["agreement"] = shadowed[0].summary()
+        rows.append(row)
+
+    def group(selected: list[dict]) -> dict:
+        names = sorted({m for row in selected for m in row["methods"]})
+        per = {m: worst_of([row["methods"][m] for row in selected]) for m in names}
+        for m in names:
+            per[m]["ticks"] = sum(row["methods"][m]["ticks"] for row in selected)
+        return {**worst_of(list(per.values())), "methods": per, **_agreement(selected)}
+
+    segments = list(dict.fromkeys(row["segment"] for row in rows))
+    return {
+        "job": str(job.source.resolve()),
+        "robot": job.robot.name,
+        "rate_hz": rate,
+        "duration_s": sum(row["duration_s"] for row in rows),
+        **group(rows),
+        "segments": {
+            name: group([row for row in rows if row["segment"] == name]) for name in segments
+        },
+        "stages": rows,
+        "start": start_figures(start),
+    }
+
+
+def _agreement(rows: list[dict]) -> dict:
+    """The share of ticks on which both methods had the same active set, over stages."""
+    shared = [row["agreement"] for row in rows if "agreement" in row]
+    if not shared:
+        return {}
+    compared = sum(a["compared_ticks"] for a in shared)
+    same = sum(a["fraction_same_sets"] * a["compared_ticks"] for a in shared if a["compared_ticks"])
+    return {
+        "fraction_same_sets": same / compared if compared else math.nan,
+        "max_velocity_difference": max(a["max_velocity_difference"] for a in shared),
+        "max_divergence": max(a["max_divergence"] for a in shared),
+    }
+
+
+def write_job(out: Path, stages: list[StageRun], summary: dict) -> None:
+    """summary.json, and trajectory.npz: per method (``qp_``, ``working_set_``) the job's
+    time (s), q, qdot, tool errors, clearance and the stage of every tick."""
+    arrays = {}
+    for method in {run.method for stage in stages for run in stage.runs}:
+        runs = [next(r for r in stage.runs if r.method == method) for stage in stages]
+        offsets = np.concatenate([[0.0], np.cumsum([r.times[-1] for r in runs])])
+        key = method.replace("-", "_")
+        times = [r.times + t for r, t in zip(runs, offsets[:-1], strict=True)]
+        arrays |= {
+            f"{key}_time": np.concatenate(times),
+            f"{key}_q": np.vstack([runs[0].q[:1], *(r.q[1:] for r in runs)]),
+            f"{key}_qdot": np.vstack([r.qdot for r in runs]),
+            f"{key}_position_error": np.concatenate([r.position_error for r in runs]),
+            f"{key}_orientation_error": np.concatenate([r.orientation_error for r in runs]),
+            f"{key}_clearance": np.concatenate([r.clearance for r in runs]),
+            f"{key}_stage": np.concatenate([np.full(len(r.times), k) for k, r in enumerate(runs)]),
+        }
+    np.savez(out / "trajectory.npz", **arrays)
+    write_summary(out, summary)
+
+
+def start_figures(start: StartReport) -> dict:
+    """START's theta(0), W(0) and conditions, as summary.json gives them."""
+    return {
+        "q": start.q.tolist(),
+        "working_set": list(start.working_set),
+        "working_set_names": list(start.working_names),
+        "position_error_m": start.position_error,
+        "orientation_error_rad": start.orientation_error,
+        "boundary_residual": start.boundary_residual,
+        "projected_gradient": start.projected_gradient,
+        "multipliers": list(start.multipliers),
+        "second_order_min_eigenvalue": start.second_order,
+        "clearance_m": start.clearance,
+        "conditions_hold": start.conditions_hold(),
+    }
 
 
 def write(out: Path, runs: list[Run], summary: dict, robot: Robot) -> None:
@@ -186,6 +289,11 @@ def write(out: Path, runs: list[Run], summary: dict, robot: Robot) -> None:
             f"{key}_clearance": run.clearance,
         } | {f"{key}_clearance_{p}": v for p, v in run.clearance_by_part.items()}
     np.savez(out / "trajectory.npz", **arrays)
+    write_summary(out, summary)
+
+
+def write_summary(out: Path, summary: dict) -> None:
+    """``out``/summary.json, every float finite or None (:func:`finite`)."""
     text = json.dumps(finite(summary), indent=2, allow_nan=False, default=_plain)
     (out / "summary.json").write_text(text + "\n")
 

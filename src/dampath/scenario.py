@@ -19,7 +19,7 @@ from collections.abc import Callable, Iterator
 from contextlib import AbstractContextManager, contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, Literal, Protocol
 
 import numpy as np
 import pinocchio as pin
@@ -156,6 +156,27 @@ class ToolPath:
         return pose, twist
 
 
+class Reference(Protocol):
+    """What a run follows: ``at(t)`` the tool's pose (4x4, world) and twist (6,) at t (s),
+    over ``duration`` (s), from ``poses[0]`` to ``poses[-1]``: a :class:`ToolPath`, or a
+    job's joint-space transfer."""
+
+    poses: list[np.ndarray]
+    duration: float
+
+    def at(self, t: float) -> tuple[np.ndarray, np.ndarray]: ...
+
+
+class Begin(Protocol):
+    """Where a run starts: ``q`` (n,) and W(0) ``working_set`` (row ids)."""
+
+    @property
+    def q(self) -> np.ndarray: ...
+
+    @property
+    def working_set(self) -> tuple[int, ...]: ...
+
+
 @dataclass(frozen=True)
 class Scenario:
     """A loaded scenario: its configuration, robot, scene, IK settings and tool path."""
@@ -164,7 +185,7 @@ class Scenario:
     robot: Robot
     scene: Scene
     ik_config: IKConfig
-    path: ToolPath
+    path: Reference
     source: Path
 
     @property
@@ -439,7 +460,7 @@ class _Recorder:
 def simulate(
     scenario: Scenario,
     solver: IKSolver,
-    start: StartReport,
+    start: Begin,
     shadow: IKSolver | None = None,
     progress: Callable[[], object] = lambda: None,
 ) -> Run:

@@ -1,0 +1,370 @@
+"""A job: a sequence of stages run one after the other by the same robot, as a crew runs an
+installation: take a segment at the manway, carry it, seat it, release it, return.
+
+Every stage has its own scene: the plant, what the tool holds (``holds``, a segment or
+nothing) and the segments seated so far (``seated``), each a fixed part ``seated_<name>``;
+the gripper's bodies ride on the seated segment it ``touches`` (it has just let go of it, or
+is about to take it). A stage may lower the safety distance d_s (``safety_distance``, m:
+the last centimetres into a seat whose gap is smaller than d_s). A stage moves the tool
+along a ``path`` of waypoints (:class:`~dampath.scenario.ToolPath`, times from the stage's
+start), or makes a ``transfer`` to a configuration: a joint-space path planned around the
+obstacles (:mod:`dampath.planner`) that the tick follows, the tool on its forward
+kinematics and the self-motion pulled to it by a :class:`~dampath.objective.Posture` term.
+
+Each stage is run as a :class:`~dampath.scenario.Scenario` (``simulate``); START (section
+3.3) runs at the first stage's start, and every later stage starts from where the last one
+ended, its W(0) the QP's active set there (row ids change with the scene).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable
+from contextlib import AbstractContextManager
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Annotated, Any
+
+import numpy as np
+import pydantic
+
+from dampath.compare import divergence
+from dampath.config import (
+    Angles3,
+    IKConfig,
+    Model,
+    Vector3,
+    as_path,
+    bounded,
+    load,
+    read_yaml,
+    validate,
+)
+from dampath.errors import ScenarioError
+from dampath.objective import Posture
+from dampath.planner import Planner
+from dampath.robots import Robot, UrdfRobot, load_robot
+from dampath.scenario import (
+    METHODS,
+    Run,
+    Scenario,
+    ScenarioConfig,
+    StartConfig,
+    StartReport,
+    TolerancesConfig,
+    ToolPath,
+    WaypointConfig,
+    check_start,
+    check_workspace,
+    optimal_start,
+    simulate,
+)
+from dampath.scene import Part, Payload, PayloadConfig, Scene, pose_from_xyz_rpy
+from dampath.solver import IKSolver
+from dampath.task import pose_error
+
+Name = Annotated[str, pydantic.Field(min_length=1, max_length=64)]
+
+
+class SegmentConfig(Model):
+    """A piece the job handles: ``payload`` a payload file (relative to the job file), and
+    where its frame sits when seated: ``xyz`` (m) and ``rpy`` (rad) in the scene's frame
+    ``frame``."""
+
+    payload: str
+    frame: str = "world"
+    xyz: Vector3
+    rpy: Angles3 = (0.0, 0.0, 0.0)
+
+
+class TransferConfig(Model):
+    """How transfers are planned and followed: at most ``speed`` (rad/s or m/s, in (0, 5])
+    on the joint that moves most, each edge at least 1 s; a posture term of ``weight``
+    (units of H per rad^2, in (0, 1000]); free configurations keep d_s + ``margin`` (m,
+    in [0, 0.1]); the planner's random ``seed``."""
+
+    speed: bounded(0.0, 5.0, open_low=True) = 0.4
+    weight: bounded(0.0, 1000.0, open_low=True) = 10.0
+    margin: bounded(0.0, 0.1) = 0.001
+    seed: Annotated[int, pydantic.Field(ge=0)] = 0
+
+
+class StageConfig(Model):
+    """One stage: its ``name``, the ``segment`` it works on (for the summary), what the
+    tool ``holds``, the segments ``seated``, the seated one the gripper ``touches``, an
+    optional ``safety_distance`` (m, in [0, 1]); and either a ``path`` (at least two tool
+    waypoints, the first at time 0) or a ``transfer`` (a configuration, m and rad)."""
+
+    name: Name
+    segment: Name
+    holds: str | None = None
+    seated: tuple[str, ...] = ()
+    touches: str | None = None
+    safety_distance: bounded(0.0, 1.0) | None = None
+    path: Annotated[tuple[WaypointConfig, ...], pydantic.Field(min_length=2)] | None = None
+    transfer: tuple[bounded(-1000.0, 1000.0), ...] | None = None
+
+    @pydantic.model_validator(mode="after")
+    def _consistent(self) -> StageConfig:
+        if (self.path is None) == (self.transfer is None):
+            raise ValueError(f"stage {self.name!r}: give a path or a transfer, not both")
+        if self.holds is not None and self.holds in self.seated:
+            raise ValueError(f"stage {self.name!r}: {self.holds!r} is held and seated")
+        if self.touches is not None and self.touches not in self.seated:
+            raise ValueError(f"stage {self.name!r}: touches {self.touches!r}, not seated")
+        return self
+
+
+class JobConfig(Model):
+    """A job file: ``robot``, ``scene`` and ``ik`` as in a scenario file, the control rate
+    ``rate_hz`` (Hz, in [1, 10000]), START's settings at the first stage, the ``segments``
+    by name, the ``stages`` in order, the ``tolerances`` of the tool's path and the
+    ``transfer`` settings."""
+
+    robot: str | UrdfRobot
+    scene: str
+    ik: str
+    rate_hz: bounded(1.0, 10_000.0) = 1000.0
+    start: StartConfig
+    segments: dict[Name, SegmentConfig] = {}
+    stages: Annotated[tuple[StageConfig, ...], pydantic.Field(min_length=1, max_length=1000)]
+    tolerances: TolerancesConfig = TolerancesConfig()
+    transfer: TransferConfig = TransferConfig()
+
+    @pydantic.model_validator(mode="after")
+    def _known_segments(self) -> JobConfig:
+        for k, stage in enumerate(self.stages):
+            for name in (stage.holds, stage.touches, *stage.seated):
+                if name is not None and name not in self.segments:
+                    known = ", ".join(self.segments) or "none"
+                    raise ValueError(f"stages[{k}]: unknown segment {name!r} (known: {known})")
+        return self
+
+
+class JointPath:
+    """A transfer's reference: the configurations ``vias`` (k, n), from the robot's own,
+    each edge with the quintic rest-to-rest profile of ``ToolPath``, at most ``speed`` on
+    the joint that moves most and at least 1 s long. ``at(t)`` gives the tool's pose
+    (forward kinematics of ``robot``, placed in the world) and twist ``J(q_r) dq_r/dt`` at
+    q_r(t), and sets ``posture.reference`` to q_r(t): the tick at t pulls the arm's
+    self-motion towards the planned configuration."""
+
+    def __init__(self, robot: Robot, vias: list[np.ndarray], speed: float, posture: Posture):
+        self.robot, self.vias, self.posture = robot, np.array(vias), posture
+        spans = [
+            max(1.0, float(np.abs(b - a).max()) / speed)
+            for a, b in zip(vias[:-1], vias[1:], strict=True)
+        ]
+        self.times = np.concatenate([[0.0], np.cumsum(spans)])
+        self.duration = float(self.times[-1])
+        self.poses = [robot.fk(vias[0]), robot.fk(vias[-1])]
+
+    def configuration(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """q_r(t) (n,) and dq_r/dt (n,)."""
+        t = min(max(t, 0.0), self.duration)
+        k = min(int(np.searchsorted(self.times, t, side="right")) - 1, len(self.vias) - 2)
+        span = self.times[k + 1] - self.times[k]
+        tau = (t - self.times[k]) / span
+        s = tau**3 * (10 - 15 * tau + 6 * tau**2)
+        ds = 30 * tau**2 * (1 - tau) ** 2 / span
+        step = self.vias[k + 1] - self.vias[k]
+        return self.vias[k] + s * step, ds * step
+
+    def at(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        q, dq = self.configuration(t)
+        self.posture.reference = q
+        return self.robot.fk(q), self.robot.jacobian(q) @ dq
+
+
+@dataclass(frozen=True)
+class Resume:
+    """Where a stage after the first starts: q (n,) and its W(0) (row ids)."""
+
+    q: np.ndarray
+    working_set: tuple[int, ...]
+
+
+@dataclass
+class StageRun:
+    """A stage's runs (one per method) and their verdicts."""
+
+    index: int
+    config: StageConfig
+    scenario: Scenario
+    runs: list[Run]
+
+
+class Job:
+    """A loaded job: its configuration, robot, plant scene, IK settings, the payloads of
+    its segments and their seated parts; transfers are planned once, on first use."""
+
+    def __init__(self, config: JobConfig, source: Path) -> None:
+        self.config, self.source = config, source
+        self.robot = load_robot(config.robot, source.parent)
+        self.robot.check_within_limits(config.start.seed, f"{source}: field 'start.seed'")
+        self.plant = Scene.from_yaml(source.parent / config.scene)
+        self.ik = load(IKConfig, source.parent / config.ik)
+        self.payloads = {
+            name: load(PayloadConfig, source.parent / s.payload).to_payload()
+            for name, s in config.segments.items()
+        }
+        self.seated = {
+            name: self.payloads[name].solid(
+                self.plant.frame(s.frame) @ pose_from_xyz_rpy(s.xyz, s.rpy)
+            )
+            for name, s in config.segments.items()
+        }
+        self.gripper = gripper_bodies(self.robot)
+        self.placed = self.robot.placed(self.plant.base_pose)
+        self._plans: dict[int, list[np.ndarray]] = {}
+        for k, stage in enumerate(config.stages):
+            if stage.transfer is not None:
+                self.robot.check_within_limits(stage.transfer, f"{source}: stages[{k}].transfer")
+
+    @classmethod
+    def from_yaml(cls, path: str | Path) -> Job:
+        path = as_path(path)
+        return cls(validate(JobConfig, read_yaml(path), str(path)), path)
+
+    def scene(self, stage: StageConfig) -> Scene:
+        """The plant with the stage's seated segments and payload."""
+        parts = tuple(
+            Part(
+                f"seated_{name}",
+                (self.seated[name],),
+                self.gripper if name == stage.touches else frozenset(),
+            )
+            for name in stage.seated
+        )
+        payload: Payload | None = None if stage.holds is None else self.payloads[stage.holds]
+        return dataclasses.replace(self.plant, parts=(*self.plant.parts, *parts), payload=payload)
+
+    def ik_config(self, stage: StageConfig) -> IKConfig:
+        if stage.safety_distance is None:
+            return self.ik
+        distances = self.ik.distances.model_copy(update={"safety_distance": stage.safety_distance})
+        return self.ik.model_copy(update={"distances": distances})
+
+    def scenario(self, k: int, q: np.ndarray) -> tuple[Scenario, list[Posture]]:
+        """Stage ``k`` as a scenario from configuration ``q``, and its extra objectives."""
+        stage, config = self.config.stages[k], self.config
+        scene, ik = self.scene(stage), self.ik_config(stage)
+        objectives: list[Posture] = []
+        if stage.path is not None:
+            poses = [scene.frame(w.frame) @ pose_from_xyz_rpy(w.xyz, w.rpy) for w in stage.path]
+            check_workspace(scene, poses)
+            path: Any = ToolPath(poses, [w.time for w in stage.path])
+            waypoints = stage.path
+        else:
+            vias = [q, *self._plan(k, q, scene, ik)[1:]]
+            objectives = [Posture(config.transfer.weight, q)]
+            path = JointPath(self.placed, vias, config.transfer.speed, objectives[0])
+            waypoints = tuple(
+                WaypointConfig(time=t, xyz=tuple(p[:3, 3]), rpy=(0.0, 0.0, 0.0))
+                for t, p in zip((0.0, path.duration), path.poses, strict=True)
+            )
+        scenario_config = ScenarioConfig(
+            robot=config.robot,
+            scene=config.scene,
+            ik=config.ik,
+            rate_hz=config.rate_hz,
+            start=config.start,
+            path=waypoints,
+            tolerances=config.tolerances,
+        )
+        return Scenario(scenario_config, self.robot, scene, ik, path, self.source), objectives
+
+    def _plan(self, k: int, q: np.ndarray, scene: Scene, ik: IKConfig) -> list[np.ndarray]:
+        """Stage ``k``'s transfer from ``q``, planned on first use and kept."""
+        if k not in self._plans:
+            stage, transfer = self.config.stages[k], self.config.transfer
+            probe = METHODS["qp"](self.robot, scene, ik)
+            planner = Planner(
+                lambda x: float(probe.distances(x).distance.min()),
+                self.robot.limits.lower,
+                self.robot.limits.upper,
+                ik.distances.safety_distance + transfer.margin,
+            )
+            try:
+                self._plans[k] = planner.plan(q, np.array(stage.transfer), transfer.seed + k)
+            except ScenarioError as exc:
+                raise ScenarioError(f"stages[{k}] ({stage.name}): {exc}") from None
+        return self._plans[k]
+
+
+def gripper_bodies(robot: Robot) -> frozenset[str]:
+    """The names of the collision bodies on the tool frame's joint (what grips)."""
+    joint = robot.model.frames[robot.tool_frame_id].parentJoint
+    return frozenset(o.name for o in robot.geometry.geometryObjects if o.parentJoint == joint)
+
+
+Progress = Callable[[str, int], AbstractContextManager[Any]]
+
+
+def run_job(
+    job: Job, methods: list[str], progress: Progress | None = None
+) -> tuple[StartReport, list[StageRun]]:
+    """START at the first stage, then every stage with each method (the QP shadowed by the
+    working-set method when both run). A stage that does not start where the robot is
+    (its first waypoint more than the tolerances away) is a ScenarioError."""
+    first, _ = job.scenario(0, np.array(job.config.start.seed, dtype=float))
+    qp0, ws0 = (METHODS[m](job.robot, first.scene, first.ik_config) for m in METHODS)
+    start = optimal_start(first, qp0, ws0)
+    check_start(start, first)
+    stages = [StageRun(k, s, first, []) for k, s in enumerate(job.config.stages)]
+    both = set(methods) == set(METHODS)
+    for method in methods:
+        begin: StartReport | Resume = start
+        for stage in stages:
+            scenario, objectives = job.scenario(stage.index, begin.q)
+            stage.scenario = scenario
+            solver = METHODS[method](
+                job.robot, scenario.scene, scenario.ik_config, objectives=objectives
+            )
+            shadow = None
+            if both and method == "qp":
+                shadow = METHODS["working-set"](job.robot, scenario.scene, scenario.ik_config)
+            if stage.index:
+                probe = solver if method == "qp" else None
+                begin = resume(scenario, probe, begin.q, stage)
+            context = (
+                progress(f"{method} {stage.config.name}", scenario.ticks) if progress else None
+            )
+            with context or _Silent() as bar:
+                run = simulate(scenario, solver, begin, shadow, bar.update)
+            stage.runs.append(run)
+            begin = Resume(run.q[-1], ())
+    if both:
+        for stage in stages:
+            qp, ws = (next(r for r in stage.runs if r.method == m) for m in METHODS)
+            assert qp.agreement is not None
+            qp.agreement.divergence = divergence(qp.q, ws.q)
+    return start, stages
+
+
+def resume(scenario: Scenario, qp: IKSolver | None, q: np.ndarray, stage: StageRun) -> Resume:
+    """Where a later stage starts: ``q``, which must put the tool on the stage's first
+    pose, and the active set of the first tick of ``qp`` (a QP solver of the stage; one is
+    made when None) as W(0)."""
+    if qp is None:
+        qp = METHODS["qp"](scenario.robot, scenario.scene, scenario.ik_config)
+    twist, pose = scenario.reference(0.0)
+    error = pose_error(qp.robot.fk(q), pose)
+    tol = scenario.config.tolerances
+    if np.linalg.norm(error[:3]) > tol.position or np.linalg.norm(error[3:]) > tol.orientation:
+        raise ScenarioError(
+            f"stages[{stage.index}] ({stage.config.name}) starts "
+            f"{1e3 * np.linalg.norm(error[:3]):.1f} mm and "
+            f"{math.degrees(np.linalg.norm(error[3:])):.2f} deg from where the tool is"
+        )
+    active = qp.step(q, twist, scenario.dt, pose).active
+    return Resume(q, tuple(int(i) for i in active))
+
+
+class _Silent(AbstractContextManager):
+    def __exit__(self, *exc: object) -> None:
+        return None
+
+    def update(self, count: int = 1) -> None:
+        """No progress to show."""
