@@ -4,9 +4,10 @@
 # The centre segment of a three-section nozzle dam for a 31 in (0.787 m) nozzle (EP 0488639 A1:
 # a "multi-section nozzle dam"); the two side segments are configs/dam_side.yaml. Together
 # they cover a disc of 0.777 m (a 5 mm radial gap to the bore for the seal): this segment is
-# the disc's middle strip, 0.26 m wide, its ends on the circle. SI units (m, rad). Sizes are
-# ESTIMATES (docs/plants.md, The dam): a 0.26 m wide, 0.05 m thick plate passes the 16 in
-# manway lengthwise (cross-section diagonal 0.265 m < 0.406 m).
+# the disc's middle strip, 0.254 m wide (a 3 mm joint to each side segment, whose chords lie
+# 0.13 m off the centre), its ends on the circle. SI units (m, rad). Sizes are
+# ESTIMATES (docs/plants.md, The dam): a 0.254 m wide, 0.05 m thick plate passes the 16 in
+# manway lengthwise (cross-section diagonal 0.259 m < 0.406 m).
 name: dam_centre_b
 outline:                    # corners (x, z) in the plate's frame: x along its length
   - [0.3672, -0.1270]

@@ -138,7 +138,8 @@ def test_each_dam_segment_passes_the_manway_lengthwise(preset):
 
 def seated_outlines() -> list[np.ndarray]:
     """The three segments' outlines in the nozzle's cross-section (m): the centre strip on
-    the axis, the side segments' chords 0.13 m either side, turned half a turn apart."""
+    the axis (0.254 m wide), the side segments' chords 0.13 m either side, turned half a
+    turn apart: a 3 mm joint between the centre and each side."""
     centre = payload("dam_centre.yaml").outline
     side = payload("dam_side.yaml").outline
     upper = side + [0.0, 0.13]
@@ -156,8 +157,9 @@ def inside(polygon: np.ndarray, points: np.ndarray) -> np.ndarray:
 
 def test_the_seated_dam_spans_the_bore_and_each_segment_fits_it():
     """Westinghouse preset: the three segments, seated side by side, cover the bore's disc
-    but a rim of at most 7 mm (a 5 mm seal gap and the polygons' chords of the circle); none
-    reaches past the bore; they do not overlap."""
+    but a rim of at most 7 mm (a 5 mm seal gap and the polygons' chords of the circle) and
+    the two 3 mm joints between them (|y| in (0.127, 0.13) m); none reaches past the bore;
+    they do not overlap."""
     scene = dampath.Scene.from_yaml(CONFIGS / "plants" / "westinghouse_51.yaml")
     r_bore = 0.5 * scene.builder.nozzle.bore_diameter
     outlines = seated_outlines()
@@ -168,5 +170,7 @@ def test_the_seated_dam_spans_the_bore_and_each_segment_fits_it():
     for outline in outlines:
         assert np.linalg.norm(outline, axis=1).max() <= r_bore - 0.005 + 1e-4  # 4 decimals
         covered += inside(outline, disc)
-    assert np.all(covered >= 1)
-    assert np.mean(covered > 1) < 0.01  # they meet along their shared edges only
+    joints = (np.abs(disc[:, 1]) > 0.127 - 1e-9) & (np.abs(disc[:, 1]) < 0.13 + 1e-9)
+    assert np.all(covered[~joints] >= 1)
+    assert np.all(covered[joints] == 0) and 0 < joints.sum() < 0.02 * len(disc)
+    assert np.all(covered <= 1)  # no two overlap

@@ -41,7 +41,7 @@ from dampath.config import (
     read_yaml,
     validate,
 )
-from dampath.errors import ScenarioError
+from dampath.errors import ConfigError, ScenarioError
 from dampath.objective import Posture
 from dampath.planner import Planner
 from dampath.robots import Robot, UrdfRobot, load_robot
@@ -145,17 +145,20 @@ class JobConfig(Model):
 class JointPath:
     """A transfer's reference: the configurations ``vias`` (k, n), from the robot's own,
     each edge with the quintic rest-to-rest profile of ``ToolPath``, at most ``speed`` on
-    the joint that moves most and at least 1 s long. ``at(t)`` gives the tool's pose
-    (forward kinematics of ``robot``, placed in the world) and twist ``J(q_r) dq_r/dt`` at
-    q_r(t), and sets ``posture.reference`` to q_r(t): the tick at t pulls the arm's
-    self-motion towards the planned configuration."""
+    the joint that moves most, at least 1 s long, a whole number of ticks ``dt`` (s).
+    ``at(t)`` gives the tool's pose (forward kinematics of ``robot``, placed in the world)
+    and twist ``J(q_r) dq_r/dt`` at q_r(t), and sets ``posture.reference`` to q_r(t): the
+    tick at t pulls the arm's self-motion towards the planned configuration."""
 
-    def __init__(self, robot: Robot, vias: list[np.ndarray], speed: float, posture: Posture):
+    def __init__(
+        self, robot: Robot, vias: list[np.ndarray], speed: float, posture: Posture, dt: float
+    ) -> None:
         self.robot, self.vias, self.posture = robot, np.array(vias), posture
         spans = [
             max(1.0, float(np.abs(b - a).max()) / speed)
             for a, b in zip(vias[:-1], vias[1:], strict=True)
         ]
+        spans = [dt * math.ceil(span / dt - 1e-9) for span in spans]
         self.times = np.concatenate([[0.0], np.cumsum(spans)])
         self.duration = float(self.times[-1])
         self.poses = [robot.fk(vias[0]), robot.fk(vias[-1])]
@@ -253,13 +256,17 @@ class Job:
         objectives: list[Posture] = []
         if stage.path is not None:
             poses = [scene.frame(w.frame) @ pose_from_xyz_rpy(w.xyz, w.rpy) for w in stage.path]
-            check_workspace(scene, poses)
+            try:
+                check_workspace(scene, poses)
+            except ConfigError as exc:
+                raise ConfigError(f"stages[{k}] ({stage.name}): {exc}") from None
             path: Any = ToolPath(poses, [w.time for w in stage.path])
             waypoints = stage.path
         else:
             vias = [q, *self._plan(k, q, scene, ik)[1:]]
             objectives = [Posture(config.transfer.weight, q)]
-            path = JointPath(self.placed, vias, config.transfer.speed, objectives[0])
+            speed, dt = config.transfer.speed, 1.0 / config.rate_hz
+            path = JointPath(self.placed, vias, speed, objectives[0], dt)
             waypoints = tuple(
                 WaypointConfig(time=t, xyz=tuple(p[:3, 3]), rpy=(0.0, 0.0, 0.0))
                 for t, p in zip((0.0, path.duration), path.poses, strict=True)
@@ -285,6 +292,7 @@ class Job:
                 self.robot.limits.lower,
                 self.robot.limits.upper,
                 ik.distances.safety_distance + transfer.margin,
+                ik.distances.safety_distance - 1e-6,
             )
             try:
                 self._plans[k] = planner.plan(q, np.array(stage.transfer), transfer.seed + k)

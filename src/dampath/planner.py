@@ -3,8 +3,10 @@ random shortcuts, for the moves the tick cannot find alone (an arm that must cha
 posture branch between two tasks, say).
 
 A configuration is free when ``clearance(q)`` (m: the smallest distance of the robot and
-what it holds to the scene and to itself) exceeds ``margin``; an edge is free when every
-configuration on it, at steps of at most ``step`` (rad or m, per joint), is. The path is a
+what it holds to the scene and to itself) exceeds the plan's floor; an edge is free when
+every configuration on it, at steps of at most ``step`` (rad or m, per joint), is. The
+floor is ``margin``, or less where the start or the goal is nearer an obstacle (a robot
+held at d_s by a damper), but never below ``least``. The path is a
 list of configurations (n,), from ``start`` to ``goal``, every edge free. Seeded: the same
 inputs give the same path.
 """
@@ -49,13 +51,15 @@ class Planner:
         lower: np.ndarray,
         upper: np.ndarray,
         margin: float,
+        least: float,
         *,
         step: float = 0.03,
         extend: float = 0.3,
         iterations: int = 100_000,
         shortcuts: int = 300,
     ) -> None:
-        self.clearance, self.lower, self.upper, self.margin = clearance, lower, upper, margin
+        self.clearance, self.lower, self.upper = clearance, lower, upper
+        self.margin, self.least, self.floor = margin, least, margin
         self.step, self.extend, self.iterations, self.shortcuts = (
             step,
             extend,
@@ -64,7 +68,7 @@ class Planner:
         )
 
     def free(self, q: np.ndarray) -> bool:
-        return self.clearance(q) > self.margin
+        return self.clearance(q) > self.floor
 
     def edge_free(self, a: np.ndarray, b: np.ndarray) -> bool:
         """Every configuration from ``a`` (excluded) to ``b``, at steps of at most ``step``."""
@@ -74,12 +78,14 @@ class Planner:
     def plan(self, start: np.ndarray, goal: np.ndarray, seed: int = 0) -> list[np.ndarray]:
         """A free path from ``start`` to ``goal``, or ScenarioError when none is found."""
         start, goal = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
+        ends = {"start": self.clearance(start), "goal": self.clearance(goal)}
         for name, q in (("start", start), ("goal", goal)):
-            if not self.free(q):
+            if ends[name] < self.least:
                 raise ScenarioError(
-                    f"transfer {name} {np.round(q, 4).tolist()} is within {self.margin} m of "
-                    f"an obstacle (clearance {self.clearance(q):.4f} m)"
+                    f"transfer {name} {np.round(q, 4).tolist()} is within {self.least} m of "
+                    f"an obstacle (clearance {ends[name]:.4f} m)"
                 )
+        self.floor = min(self.margin, *ends.values()) - 1e-9
         rng = np.random.default_rng(seed)
         path = [start, goal] if self.edge_free(start, goal) else self._connect(start, goal, rng)
         return self._shortcut(path, rng)

@@ -1,0 +1,252 @@
+"""The whole nozzle-dam job (configs/install_dam.yaml and remove_dam.yaml): stages with their
+own payload, seated segments and safety distance, planned transfers, the per-segment
+summary; the planner, the posture term and the joint-space reference on their own."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import yaml
+
+from conftest import CONFIGS
+from dampath.cli import main
+from dampath.errors import ConfigError, InputError, ScenarioError
+from dampath.job import Job, JobConfig, JointPath, run_job
+from dampath.objective import Posture
+from dampath.planner import Planner
+from dampath.report import summarize_job
+from dampath.robots import load_robot
+from dampath.scene import pose_from_xyz_rpy
+
+#: The tests run the jobs at 200 Hz (the files' 1 kHz is the demo's): 5x fewer ticks.
+RATE = 200.0
+
+
+def load_at(name: str, rate: float = RATE) -> Job:
+    path = CONFIGS / name
+    config = JobConfig.model_validate(yaml.safe_load(path.read_text()))
+    return Job(config.model_copy(update={"rate_hz": rate}), path)
+
+
+@pytest.fixture(scope="module", params=["install_dam.yaml", "remove_dam.yaml"])
+def job_run(request):
+    job = load_at(request.param)
+    start, stages = run_job(job, ["qp", "working-set"])
+    return job, start, stages, summarize_job(job, start, stages)
+
+
+def test_the_whole_job_runs_with_both_methods_without_collision_or_limit(job_run):
+    """Every stage, both methods: no collision (scene, mount, seated segments, self), no
+    joint past its limit, every tick solved, the tool within 1 mm and 0.1 deg."""
+    job, _, stages, summary = job_run
+    assert summary["ok"], summary
+    for stage in stages:
+        for run in stage.runs:
+            assert run.clearance.min() >= 0.0
+            assert run.position_error.max() <= 1e-3
+            assert run.orientation_error.max() <= math.radians(0.1)
+            assert set(run.status) == {"solved"}
+            inside = (run.q >= job.robot.limits.lower - 1e-9) & (
+                run.q <= job.robot.limits.upper + 1e-9
+            )
+            assert inside.all(), stage.config.name
+    assert {r.method for s in stages for r in s.runs} == {"qp", "working-set"}
+
+
+def test_the_methods_agree_on_the_active_set_as_in_the_demo(job_run):
+    """The QP's active set equals the working set on every compared tick, as in make demo,
+    and the two integrations stay together."""
+    _, _, stages, summary = job_run
+    assert summary["fraction_same_sets"] == 1.0
+    assert summary["max_velocity_difference"] < 1e-9
+    for stage in stages:
+        agreement = next(r.agreement for r in stage.runs if r.method == "qp")
+        assert agreement.compared == len(agreement.same_set) > 0
+
+
+def test_payload_and_seated_segments_change_stage_by_stage(job_run):
+    """The payload is what the stage holds; the seated segments are parts of the scene; the
+    gripper rides only on the one it touches; every seated part is checked (a clearance)."""
+    job, _, stages, _ = job_run
+    for stage in stages:
+        scene, config = stage.scenario.scene, stage.config
+        held = None if scene.payload is None else scene.payload.name
+        assert held == (None if config.holds is None else job.payloads[config.holds].name)
+        seated = {p.name: p for p in scene.parts if p.name.startswith("seated_")}
+        assert set(seated) == {f"seated_{n}" for n in config.seated}
+        for name, part in seated.items():
+            touched = name == f"seated_{config.touches}"
+            assert part.riders == (job.gripper if touched else frozenset())
+            for run in stage.runs:
+                assert run.clearance_by_part[name].min() >= 0.0
+    assert job.gripper == frozenset({"link7"})
+
+
+def test_the_summary_gives_each_segment_and_the_whole(job_run):
+    job, _, stages, summary = job_run
+    names = list(job.config.segments)
+    assert set(summary["segments"]) == set(names)
+    for name, figures in summary["segments"].items():
+        rows = [r for r in summary["stages"] if r["segment"] == name]
+        qp_ticks = sum(r["methods"]["qp"]["ticks"] for r in rows)
+        assert figures["methods"]["qp"]["ticks"] == qp_ticks
+        worst = max(r["methods"]["qp"]["max_position_error_m"] for r in rows)
+        assert figures["methods"]["qp"]["max_position_error_m"] == worst
+    total = sum(len(r.times) for s in stages for r in s.runs if r.method == "qp")
+    assert summary["methods"]["qp"]["ticks"] == total
+    assert summary["duration_s"] == pytest.approx(total / RATE)
+
+
+def test_install_order_and_seats_as_documented():
+    """Install: the two sides, then the centre; every segment is taken at the manway, held
+    through its carry and insertion and seated from its release on; the seated dam's
+    segments lie in the nozzle, 2 mm over the seat's face."""
+    job = load_at("install_dam.yaml")
+    stages = job.config.stages
+    order = list(dict.fromkeys(s.segment for s in stages))
+    assert order == ["side_1", "side_2", "centre"]
+    for stage in stages:
+        seated = set(order[: order.index(stage.segment)])
+        if stage.holds is None:
+            seated.add(stage.segment)
+        assert set(stage.seated) == seated, stage.name
+        assert (stage.transfer is not None) == stage.name.endswith("return")
+    nozzle = job.plant.frame("nozzle")
+    seat = job.plant.builder.nozzle.ring.depth
+    for name, segment in job.config.segments.items():
+        pose = job.plant.frame(segment.frame) @ pose_from_xyz_rpy(segment.xyz, segment.rpy)
+        corners = job.payloads[name].solid(pose).vertices
+        depth = (corners - nozzle[:3, 3]) @ nozzle[:3, 2]
+        assert depth.max() == pytest.approx(seat - 0.002, abs=1e-6), name
+
+
+def test_a_stage_that_does_not_start_where_the_tool_is_is_refused():
+    job = load_at("install_dam.yaml")
+    stages = list(job.config.stages)
+    first = stages[1].path[0]
+    moved = first.model_copy(update={"xyz": (first.xyz[0] + 0.005, *first.xyz[1:])})
+    stages[1] = stages[1].model_copy(update={"path": (moved, *stages[1].path[1:])})
+    config = job.config.model_copy(update={"stages": tuple(stages[:2])})
+    with pytest.raises(ScenarioError, match=r"stages\[1\] \(side_1 insert\) starts 5.0 mm"):
+        run_job(Job(config, job.source), ["qp"])
+
+
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        ({"holds": "nothing"}, "unknown segment 'nothing'"),
+        ({"transfer": [0.0] * 8}, "give a path or a transfer, not both"),
+        ({"touches": "side_2"}, "touches 'side_2', not seated"),
+        ({"seated": ["side_1"]}, "'side_1' is held and seated"),
+    ],
+)
+def test_a_bad_stage_is_one_config_error(tmp_path, change, message):
+    data = yaml.safe_load((CONFIGS / "install_dam.yaml").read_text())
+    data["stages"][0].update(change)
+    path = tmp_path / "job.yaml"
+    path.write_text(yaml.safe_dump(data))
+    with pytest.raises(ConfigError, match=message):
+        Job.from_yaml(path)
+
+
+def test_the_command_line_refuses_a_bad_job_in_one_line(tmp_path, capsys):
+    path = tmp_path / "job.yaml"
+    path.write_text("robot: kaerot\nscene: none.yaml\nik: ik.yaml\n")
+    assert main(["job", str(path), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("dampath: error:") and "\n" not in err and "start" in err
+
+
+# --- the planner, the posture term and the joint-space reference on their own -------------
+
+
+def wall_clearance(gap: bool):
+    """A 2-d point in [0, 1]^2 and a wall at x = 0.5 (width 0.1), open for y in (0.8, 1)
+    when ``gap``: the clearance is the distance to the wall (independent of the planner)."""
+
+    def clearance(q: np.ndarray) -> float:
+        x, y = q
+        dx = max(abs(x - 0.5) - 0.05, 0.0)
+        if gap and y > 0.8:
+            dy = y - 0.8
+            return float(math.hypot(dx, dy)) if dx > 0 else float(dy)
+        return float(dx)
+
+    return clearance
+
+
+def test_the_planner_finds_a_free_path_through_the_gap():
+    clearance = wall_clearance(gap=True)
+    planner = Planner(clearance, np.zeros(2), np.ones(2), 0.02, 0.01, step=0.01, extend=0.1)
+    start, goal = np.array([0.1, 0.1]), np.array([0.9, 0.1])
+    path = planner.plan(start, goal, seed=3)
+    assert np.array_equal(path[0], start) and np.array_equal(path[-1], goal)
+    for a, b in zip(path[:-1], path[1:], strict=True):  # every edge, densely, stays clear
+        for s in np.linspace(0.0, 1.0, 200):
+            assert clearance(a + s * (b - a)) > 0.02
+    assert max(q[1] for q in path) > 0.8  # it went through the gap
+    again = planner.plan(start, goal, seed=3)
+    assert all(np.array_equal(a, b) for a, b in zip(path, again, strict=True))
+
+
+def test_the_planner_says_when_there_is_no_path_or_the_start_is_not_free():
+    planner = Planner(
+        wall_clearance(gap=False),
+        np.zeros(2),
+        np.ones(2),
+        0.02,
+        0.01,
+        step=0.01,
+        extend=0.1,
+        iterations=300,
+    )
+    with pytest.raises(ScenarioError, match="no transfer found .* in 300 iterations"):
+        planner.plan(np.array([0.1, 0.1]), np.array([0.9, 0.1]))
+    with pytest.raises(ScenarioError, match=r"transfer start .* \(clearance 0.0000 m\)"):
+        planner.plan(np.array([0.5, 0.1]), np.array([0.9, 0.1]))
+
+
+def test_posture_gradient_is_the_finite_difference_of_its_value():
+    class State:
+        def __init__(self, q):
+            self.q = q
+
+    rng = np.random.default_rng(0)
+    posture = Posture(7.0, rng.normal(size=8))
+    q = rng.normal(size=8)
+    value, grad = posture.evaluate(State(q))
+    h = 1e-6
+    for i in range(8):
+        e = np.zeros(8)
+        e[i] = h
+        fd = (posture.evaluate(State(q + e))[0] - posture.evaluate(State(q - e))[0]) / (2 * h)
+        assert fd == pytest.approx(grad[i], abs=1e-6)
+    assert value == pytest.approx(3.5 * np.sum((q - posture.reference) ** 2))
+    for bad in (0.0, -1.0, math.nan):
+        with pytest.raises(InputError, match="Posture weight"):
+            Posture(bad, q)
+
+
+def test_joint_path_twist_is_the_derivative_of_its_pose_and_it_moves_the_posture():
+    robot = load_robot("kaerot")
+    rng = np.random.default_rng(1)
+    vias = [robot.random_configuration(rng) for _ in range(3)]
+    posture = Posture(1.0, vias[0])
+    path = JointPath(robot, vias, 0.5, posture, 0.004)
+    spans = np.diff(path.times)
+    for a, b, span in zip(vias[:-1], vias[1:], spans, strict=True):
+        least = max(1.0, np.abs(b - a).max() / 0.5)
+        assert least <= span < least + 0.004
+        assert span / 0.004 == pytest.approx(round(span / 0.004), abs=1e-9)
+    h = 1e-6
+    for t in np.linspace(0.1, path.duration - 0.1, 9):
+        (a, _), (b, _) = path.at(t - h), path.at(t + h)
+        pose, twist = path.at(t)
+        v = (b[:3, 3] - a[:3, 3]) / (2 * h)
+        w = (b[:3, :3] - a[:3, :3]) / (2 * h) @ pose[:3, :3].T
+        assert np.allclose(twist[:3], v, atol=1e-5)
+        assert np.allclose(twist[3:], [w[2, 1], w[0, 2], w[1, 0]], atol=1e-5)
+        assert np.allclose(posture.reference, path.configuration(t)[0])
+    assert np.allclose(path.at(path.duration)[0], robot.fk(vias[-1]))
