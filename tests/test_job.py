@@ -250,3 +250,54 @@ def test_joint_path_twist_is_the_derivative_of_its_pose_and_it_moves_the_posture
         assert np.allclose(twist[3:], [w[2, 1], w[0, 2], w[1, 0]], atol=1e-5)
         assert np.allclose(posture.reference, path.configuration(t)[0])
     assert np.allclose(path.at(path.duration)[0], robot.fk(vias[-1]))
+
+
+def short_job(tmp_path, pull_time: float) -> str:
+    """install_dam.yaml's first stage cut to its pull-out (``pull_time`` s) and the second
+    stage's reverse, at 200 Hz, with its files named by absolute path."""
+    data = yaml.safe_load((CONFIGS / "install_dam.yaml").read_text())
+    data["rate_hz"] = RATE
+    for key in ("scene", "ik"):
+        data[key] = str(CONFIGS / data[key])
+    for segment in data["segments"].values():
+        segment["payload"] = str(CONFIGS / segment["payload"])
+    take = data["stages"][0]
+    take["path"] = take["path"][:2]
+    take["path"][1]["time"] = pull_time
+    back = dict(take, name="side_1 back in", path=[dict(w) for w in reversed(take["path"])])
+    back["path"][0]["time"], back["path"][1]["time"] = 0.0, 2.0
+    data["stages"] = [take, back]
+    path = tmp_path / "short.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return str(path)
+
+
+def test_dampath_job_writes_its_results_and_prints_a_table_per_segment(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["job", short_job(tmp_path, 2.0), "--out", str(out), "--quiet"]) == 0
+    text = capsys.readouterr().out
+    assert "side_1" in text and "whole job" in text and text.count(" ok") == 2
+    arrays = np.load(out / "trajectory.npz")
+    for key in ("qp", "working_set"):
+        ticks = len(arrays[f"{key}_time"])
+        assert ticks == 2 * int(2.0 * RATE)
+        assert arrays[f"{key}_q"].shape == (ticks + 1, 8)
+        assert np.array_equal(np.unique(arrays[f"{key}_stage"]), [0, 1])
+        assert np.all(np.diff(arrays[f"{key}_time"]) > 0)
+    summary = yaml.safe_load((out / "summary.json").read_text())
+    assert summary["ok"] and [s["name"] for s in summary["stages"]] == [
+        "side_1 take and carry",
+        "side_1 back in",
+    ]
+
+
+def test_dampath_job_that_fails_a_check_stops_there_and_exits_1_naming_it(tmp_path, capsys):
+    """The pull-out in 0.3 s instead of 2 s: the tool cannot keep up. Each method stops
+    after that stage, as a crew would; the results say so, and the command names it."""
+    out = tmp_path / "o"
+    assert main(["job", short_job(tmp_path, 0.3), "--out", str(out), "--quiet"]) == 1
+    last = capsys.readouterr().out.strip().splitlines()[-1]
+    assert last.startswith("dampath: job not done: side_1 take and carry (qp): ")
+    summary = yaml.safe_load((out / "summary.json").read_text())
+    assert not summary["ok"] and (summary["stages_run"], summary["stages_in_job"]) == (1, 2)
+    assert set(summary["stages"][0]["methods"]) == {"qp", "working-set"}

@@ -44,6 +44,7 @@ from dampath.config import (
 from dampath.errors import ConfigError, ScenarioError
 from dampath.objective import Posture
 from dampath.planner import Planner
+from dampath.report import judge
 from dampath.robots import Robot, UrdfRobot, load_robot
 from dampath.scenario import (
     METHODS,
@@ -57,6 +58,7 @@ from dampath.scenario import (
     WaypointConfig,
     check_start,
     check_workspace,
+    no_progress,
     optimal_start,
     simulate,
 )
@@ -314,7 +316,8 @@ def run_job(
     job: Job, methods: list[str], progress: Progress | None = None
 ) -> tuple[StartReport, list[StageRun]]:
     """START at the first stage, then every stage with each method (the QP shadowed by the
-    working-set method when both run). A stage that does not start where the robot is
+    working-set method when both run), until a stage fails its checks (``judge``): the
+    stages run, each with the runs it had. A stage that does not start where the robot is
     (its first waypoint more than the tolerances away) is a ScenarioError."""
     first, _ = job.scenario(0, np.array(job.config.start.seed, dtype=float))
     qp0, ws0 = (METHODS[m](job.robot, first.scene, first.ik_config) for m in METHODS)
@@ -337,19 +340,19 @@ def run_job(
                 probe = solver if method == "qp" else None
                 begin = resume(scenario, probe, begin.q, stage)
             prepare(scenario, solver, shadow, begin.q)
-            context = (
-                progress(f"{method} {stage.config.name}", scenario.ticks) if progress else None
-            )
-            with context or _Silent() as bar:
+            bar_of = progress or no_progress
+            with bar_of(f"{method} {stage.config.name}", scenario.ticks) as bar:
                 run = simulate(scenario, solver, begin, shadow, bar.update)
             stage.runs.append(run)
+            if not judge(run, job.robot, scenario).ok:
+                break  # as a crew stops the job: the later stages are not run
             begin = Resume(run.q[-1], ())
-    if both:
-        for stage in stages:
+    for stage in stages:
+        if both and len(stage.runs) == 2:
             qp, ws = (next(r for r in stage.runs if r.method == m) for m in METHODS)
             assert qp.agreement is not None
             qp.agreement.divergence = divergence(qp.q, ws.q)
-    return start, stages
+    return start, [stage for stage in stages if stage.runs]
 
 
 def prepare(scenario: Scenario, solver: IKSolver, shadow: IKSolver | None, q: np.ndarray) -> None:
@@ -380,11 +383,3 @@ def resume(scenario: Scenario, qp: IKSolver | None, q: np.ndarray, stage: StageR
         )
     active = qp.step(q, twist, scenario.dt, pose).active
     return Resume(q, tuple(int(i) for i in active))
-
-
-class _Silent(AbstractContextManager):
-    def __exit__(self, *exc: object) -> None:
-        return None
-
-    def update(self, count: int = 1) -> None:
-        """No progress to show."""

@@ -13,14 +13,17 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from dampath.errors import ScenarioError
-from dampath.job import Job, StageRun
 from dampath.qp import ROW_TOLERANCE
 from dampath.robots.robot import Robot
 from dampath.scenario import Run, Scenario, StartReport
+
+if TYPE_CHECKING:
+    from dampath.job import Job, StageRun
 
 #: A joint counts as past its limit beyond this (rad or m): the solvers' own precision, or
 #: one tick of a backend's row tolerance (``qp.ROW_TOLERANCE``) when that is larger.
@@ -181,9 +184,10 @@ def summarize_job(job: Job, start: StartReport, stages: list[StageRun]) -> dict:
 
     def group(selected: list[dict]) -> dict:
         names = sorted({m for row in selected for m in row["methods"]})
-        per = {m: worst_of([row["methods"][m] for row in selected]) for m in names}
+        per = {}
         for m in names:
-            per[m]["ticks"] = sum(row["methods"][m]["ticks"] for row in selected)
+            ran = [row["methods"][m] for row in selected if m in row["methods"]]
+            per[m] = {**worst_of(ran), "ticks": sum(f["ticks"] for f in ran)}
         return {**worst_of(list(per.values())), "methods": per, **_agreement(selected)}
 
     segments = list(dict.fromkeys(row["segment"] for row in rows))
@@ -192,6 +196,8 @@ def summarize_job(job: Job, start: StartReport, stages: list[StageRun]) -> dict:
         "robot": job.robot.name,
         "rate_hz": rate,
         "duration_s": sum(row["duration_s"] for row in rows),
+        "stages_run": len(rows),
+        "stages_in_job": len(job.config.stages),
         **group(rows),
         "segments": {
             name: group([row for row in rows if row["segment"] == name]) for name in segments
@@ -220,7 +226,7 @@ def write_job(out: Path, stages: list[StageRun], summary: dict) -> None:
     time (s), q, qdot, tool errors, clearance and the stage of every tick."""
     arrays = {}
     for method in {run.method for stage in stages for run in stage.runs}:
-        runs = [next(r for r in stage.runs if r.method == method) for stage in stages]
+        runs = [r for stage in stages for r in stage.runs if r.method == method]
         offsets = np.concatenate([[0.0], np.cumsum([r.times[-1] for r in runs])])
         key = method.replace("-", "_")
         times = [r.times + t for r, t in zip(runs, offsets[:-1], strict=True)]

@@ -514,14 +514,14 @@ def run(
         from dampath.client import Remote
 
         check_service(via.server, scenario, methods, solver_name)
-        with (progress or _no_progress)(methods[0], scenario.ticks) as bar:
+        with (progress or no_progress)(methods[0], scenario.ticks) as bar:
             remote = Remote(via, solvers[methods[0]])
             return start, [simulate(scenario, remote, start, None, bar.update)]
     both = set(methods) == set(METHODS)
     runs = []
     for method in methods:
         shadow = solvers["working-set"] if both and method == "qp" else None
-        with (progress or _no_progress)(method, scenario.ticks) as bar:
+        with (progress or no_progress)(method, scenario.ticks) as bar:
             runs.append(simulate(scenario, solvers[method], start, shadow, bar.update))
     if both:
         qp, ws = (next(r for r in runs if r.method == m) for m in METHODS)
@@ -551,5 +551,6 @@ class _Silent:
 
 
 @contextmanager
-def _no_progress(method: str, ticks: int) -> Iterator[_Silent]:
+def no_progress(method: str, ticks: int) -> Iterator[_Silent]:
+    """A progress context that shows nothing."""
     yield _Silent()
