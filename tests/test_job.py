@@ -301,3 +301,17 @@ def test_dampath_job_that_fails_a_check_stops_there_and_exits_1_naming_it(tmp_pa
     summary = yaml.safe_load((out / "summary.json").read_text())
     assert not summary["ok"] and (summary["stages_run"], summary["stages_in_job"]) == (1, 2)
     assert set(summary["stages"][0]["methods"]) == {"qp", "working-set"}
+
+
+def test_the_untimed_tick_at_a_stage_start_leaves_the_run_as_it_was(tmp_path, monkeypatch):
+    """``prepare`` readies a stage's solvers; the run after it is the run without it."""
+    import dampath.job
+
+    job = Job.from_yaml(short_job(tmp_path, 2.0))
+    _, prepared = run_job(job, ["qp", "working-set"])
+    monkeypatch.setattr(dampath.job, "prepare", lambda *args: None)
+    _, cold = run_job(Job.from_yaml(short_job(tmp_path, 2.0)), ["qp", "working-set"])
+    for a, b in zip(prepared, cold, strict=True):
+        for run_a, run_b in zip(a.runs, b.runs, strict=True):
+            assert np.allclose(run_a.q, run_b.q, atol=1e-12, rtol=0.0)
+            assert run_a.active == run_b.active
