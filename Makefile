@@ -26,8 +26,8 @@ $(STAMP): pyproject.toml $(NATIVE_SOURCES)
 
 demo: $(STAMP)  # the whole job on the Westinghouse preset, then the paper's demonstration
 	$(BIN)/dampath simulate configs/nozzle_dam.yaml --method both --animate --out results
-	$(BIN)/dampath job configs/install_dam.yaml --method both --out results/install_dam
-	$(BIN)/dampath job configs/remove_dam.yaml --method both --out results/remove_dam
+	$(BIN)/dampath job configs/install_dam.yaml --method both --animate --out results/install_dam
+	$(BIN)/dampath job configs/remove_dam.yaml --method both --animate --out results/remove_dam
 
 images: demo  # the README's pictures, from the demo's results
 	mkdir -p docs/images

@@ -315,3 +315,33 @@ def test_the_untimed_tick_at_a_stage_start_leaves_the_run_as_it_was(tmp_path, mo
         for run_a, run_b in zip(a.runs, b.runs, strict=True):
             assert np.allclose(run_a.q, run_b.q, atol=1e-12, rtol=0.0)
             assert run_a.active == run_b.active
+
+
+def test_the_job_viewer_draws_the_robot_and_the_segment_offline(tmp_path):
+    """``dampath job --animate``: viewer.html opens offline and shows the robot and the held
+    segment; the recording puts each segment on the tool while held (the tool's pose at
+    the frame's q, composed with the grip) and hides the ones not yet taken."""
+    from dampath.recording import load_job_recording
+    from test_animate import CHROMIUM, hsv, open_in_chromium
+
+    out = tmp_path / "out"
+    assert main(["job", short_job(tmp_path, 2.0), "--out", str(out), "--quiet", "--animate"]) == 0
+    recording = load_job_recording(out, fps=10.0)
+    track = recording.tracks[0]
+    assert len(track.times) == 40  # 4 s at 10 frames per second
+    by_name = {piece.name: piece for piece in recording.pieces}
+    assert set(by_name) == {"side_1", "side_2", "centre"}
+    held = by_name["side_1"]
+    assert held.shown.all() and not by_name["side_2"].shown.any()
+    job = Job.from_yaml(short_job(tmp_path, 2.0))
+    placement = job.payloads["side_1"].placement
+    for k in (0, 17, 39):
+        assert np.allclose(held.poses[k], job.placed.fk(track.q[k]) @ placement, atol=1e-12)
+    if CHROMIUM is None:
+        pytest.skip("no Chromium to open viewer.html in (apt-get install chromium; .ci/run does)")
+    image, urls = open_in_chromium(out / "viewer.html", tmp_path)
+    assert urls == []
+    h, s, v = np.moveaxis(hsv(image), 2, 0)
+    robot = (h > 15 / 360) & (h < 45 / 360) & (s > 0.25) & (v > 0.3)
+    segment = (h > 50 / 360) & (h < 85 / 360) & (s > 0.4) & (v > 0.5)
+    assert robot.sum() > 500 and segment.sum() > 300, (robot.sum(), segment.sum())

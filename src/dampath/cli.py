@@ -140,6 +140,8 @@ def job(args: argparse.Namespace) -> tuple[str, int]:
         start, stages = run_job(loaded, methods, _progress(args.quiet))
         summary = summarize_job(loaded, start, stages)
         write_job(staging, stages, summary)
+        if args.animate:
+            (staging / "viewer.html").write_text(_job_viewer()(staging, args.fps), "utf-8")
     table = job_table(summary)
     failed = [
         f"{row['name']} ({method}): {m['first_problem']}"
@@ -266,6 +268,20 @@ def _pictures():
     return animate
 
 
+def _job_viewer():
+    """A job folder's viewer.html text, or a one-line error when the viewer extra is
+    missing."""
+    try:
+        from dampath.recording import load_job_recording
+        from dampath.viewer import page
+    except ImportError as exc:
+        raise ScenarioError(
+            f"the viewer needs the viewer extra ({exc.name} is missing): "
+            f"pip install 'dampath[viewer]'"
+        ) from None
+    return lambda folder, fps: page(load_job_recording(folder, fps))
+
+
 def animate(args: argparse.Namespace) -> str:
     """viewer.html and the animation of a run folder; the files written."""
     written = _pictures()(Path(args.folder), args.fps)
@@ -370,6 +386,8 @@ def build_parser() -> argparse.ArgumentParser:
     work.add_argument("--method", choices=("qp", "working-set", "both"), default="both")
     work.add_argument("--out", default="results/job", help="output folder (default: results/job)")
     work.add_argument("--quiet", action="store_true", help="no progress bars")
+    work.add_argument("--animate", action="store_true", help="also write viewer.html (3-D)")
+    work.add_argument("--fps", type=float, default=25.0, help="viewer frames per second (25)")
     pictures = commands.add_parser("animate", help="viewer.html and animation of a run folder")
     pictures.add_argument("folder", help="a folder written by dampath simulate")
     pictures.add_argument("--fps", type=float, default=25.0, help="frames per second (25)")

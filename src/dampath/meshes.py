@@ -114,12 +114,12 @@ def part_meshes(scene: Scene) -> dict[str, Mesh]:
     for part in scene.parts:
         counts = np.cumsum([0] + [len(solid.vertices) for solid in part.solids])
         vertices = np.vstack([solid.vertices for solid in part.solids])
-        faces = np.vstack([_outward(s) + c for s, c in zip(part.solids, counts, strict=False)])
+        faces = np.vstack([outward(s) + c for s, c in zip(part.solids, counts, strict=False)])
         meshes[part.name] = Mesh(vertices, faces)
     return meshes
 
 
-def _outward(solid: Solid) -> np.ndarray:
+def outward(solid: Solid) -> np.ndarray:
     """The faces (t, 3) of a convex solid wound so that their normals point outwards."""
     faces = np.array(solid.triangles)
     a, b, c = np.moveaxis(solid.vertices[faces], 1, 0)

@@ -12,15 +12,17 @@ from __future__ import annotations
 import csv
 import json
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from dampath.distances import DistanceEngine
 from dampath.errors import ScenarioError
-from dampath.meshes import Body, body_meshes
+from dampath.meshes import Body, Mesh, body_meshes, outward
 from dampath.scenario import Scenario
+from dampath.scene import pose_from_xyz_rpy
 
 
 @dataclass(frozen=True)
@@ -51,15 +53,29 @@ class View:
     translucent: tuple[str, ...] = ()
 
 
+@dataclass(frozen=True)
+class Piece:
+    """A job's segment at the frames: its ``mesh`` in its own frame, ``poses`` (F, 4, 4,
+    world) and whether it is there (``shown``, F: held or seated; not before it is taken or
+    after it is handed over)."""
+
+    name: str
+    mesh: Mesh
+    poses: np.ndarray
+    shown: np.ndarray
+
+
 @dataclass
 class Recording:
-    """A run folder read back: the scenario, its engine (the geometry drawn) and tracks."""
+    """A run folder read back: the scenario, its engine (the geometry drawn) and tracks;
+    for a job, its segments (``pieces``), drawn apart from the robot."""
 
     folder: Path
     scenario: Scenario
     engine: DistanceEngine
     tracks: list[Track]
     fps: float
+    pieces: list[Piece] = field(default_factory=list)
 
     def bodies(self) -> list[Body]:
         """The robot's bodies to draw, links then payload, in the engine's order."""
@@ -116,6 +132,50 @@ def load_recording(folder: Path, fps: float = 25.0) -> Recording:
         near = np.array([clearance[k - 1] if k else start[1] for k in ticks], dtype=float)
         tracks.append(_track(method, times, q[ticks], active, near, scenario, robot))
     return Recording(folder, scenario, engine, tracks, float(fps))
+
+
+def load_job_recording(folder: Path, fps: float = 25.0) -> Recording:
+    """The job run in ``folder`` (what ``dampath job`` wrote) at ``fps`` frames per second:
+    the plant, the robot per method, and the segments, held or seated as the stages say
+    (those of the first method's run)."""
+    from dampath.job import Job  # a job is read back only here
+
+    summary = json.loads((folder / "summary.json").read_text())
+    job = Job.from_yaml(summary["job"])
+    first, _ = job.scenario(0, np.array(job.config.start.seed, dtype=float))
+    scenario = replace(first, scene=job.plant)
+    arrays = np.load(folder / "trajectory.npz")
+    keys = [method.replace("-", "_") for method in summary["methods"]]
+    times = np.arange(max(1, round(float(arrays[f"{keys[0]}_time"][-1]) * fps))) / fps
+    tracks, pieces = [], []
+    for method, key in zip(summary["methods"], keys, strict=True):
+        q, clearance = arrays[f"{key}_q"], arrays[f"{key}_clearance"]
+        ticks = np.minimum(np.rint(times * job.config.rate_hz).astype(int), len(q) - 1)
+        names = [tuple(str(a).split()) for a in arrays[f"{key}_active"]]
+        active = [names[k - 1] if k else () for k in ticks]
+        near = np.array([clearance[k - 1] if k else math.inf for k in ticks], dtype=float)
+        tracks.append(_track(method, times, q[ticks], active, near, scenario, job.placed))
+        if not pieces:
+            stages = arrays[f"{key}_stage"][np.maximum(ticks - 1, 0)]
+            pieces = _pieces(job, [job.config.stages[int(k)] for k in stages], q[ticks])
+    engine = DistanceEngine(job.placed, job.plant)
+    return Recording(folder, scenario, engine, tracks, float(fps), pieces)
+
+
+def _pieces(job: Any, stages: list[Any], q: np.ndarray) -> list[Piece]:
+    """Each segment at the frames: on the tool where the frame's stage holds it, at its
+    seat where it is seated, not shown otherwise."""
+    tool = np.array([job.placed.fk(x) for x in q])
+    pieces = []
+    for name, segment in job.config.segments.items():
+        payload = job.payloads[name]
+        seat = job.plant.frame(segment.frame) @ pose_from_xyz_rpy(segment.xyz, segment.rpy)
+        held = np.array([stage.holds == name for stage in stages])
+        shown = held | np.array([name in stage.seated for stage in stages])
+        poses = np.where(held[:, None, None], tool @ payload.placement, seat)
+        solid = payload.solid()
+        pieces.append(Piece(name, Mesh(solid.vertices, outward(solid)), poses, shown))
+    return pieces
 
 
 def _summary(folder: Path) -> dict:

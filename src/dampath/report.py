@@ -223,7 +223,8 @@ def _agreement(rows: list[dict]) -> dict:
 
 def write_job(out: Path, stages: list[StageRun], summary: dict) -> None:
     """summary.json, and trajectory.npz: per method (``qp_``, ``working_set_``) the job's
-    time (s), q, qdot, tool errors, clearance and the stage of every tick."""
+    time (s), q, qdot, tool errors, clearance, the stage of every tick and its active rows'
+    names (``active``, joined by spaces)."""
     arrays = {}
     for method in {run.method for stage in stages for run in stage.runs}:
         runs = [r for stage in stages for r in stage.runs if r.method == method]
@@ -238,6 +239,7 @@ def write_job(out: Path, stages: list[StageRun], summary: dict) -> None:
             f"{key}_orientation_error": np.concatenate([r.orientation_error for r in runs]),
             f"{key}_clearance": np.concatenate([r.clearance for r in runs]),
             f"{key}_stage": np.concatenate([np.full(len(r.times), k) for k, r in enumerate(runs)]),
+            f"{key}_active": np.array([" ".join(a) for r in runs for a in r.active_names]),
         }
     np.savez(out / "trajectory.npz", **arrays)
     write_summary(out, summary)
@@ -294,7 +296,7 @@ def write(out: Path, runs: list[Run], summary: dict, robot: Robot) -> None:
             f"{key}_orientation_error": run.orientation_error,
             f"{key}_clearance": run.clearance,
         } | {f"{key}_clearance_{p}": v for p, v in run.clearance_by_part.items()}
-    np.savez(out / "trajectory.npz", **arrays)
+    np.savez_compressed(out / "trajectory.npz", **arrays)
     write_summary(out, summary)
 
 

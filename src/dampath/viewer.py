@@ -7,7 +7,9 @@ over the QP's), and one animation at the recording's fps that meshcat's controls
 pause and scrub (the Animations panel). A part has a red copy shown while a distance row on
 it is active, a link a magenta copy shown while its joint is at a position limit. A caption
 gives, per method, the time, the working set and the smallest clearance of the frame shown.
-World frame, m; meshcat's grid and axes are hidden.
+A job's segments are drawn apart from the robot, on the tool or at their seats as the
+stages hold them, hidden before they are taken and after they are handed over. World
+frame, m; meshcat's grid and axes are hidden.
 """
 
 from __future__ import annotations
@@ -88,6 +90,15 @@ def _commands(recording: Recording) -> list[dict]:
             _visibility(clips, _path("scene", name), shown, recording.fps)
     for index, track in enumerate(recording.tracks):
         out += _robot(recording, track, index == 0, clips)
+    for piece in recording.pieces:
+        out.append(_object(piece.mesh, PAYLOAD, _path("pieces", piece.name)))
+        clip = clips.setdefault(
+            _path("pieces", piece.name), animation.AnimationClip(fps=recording.fps)
+        )
+        for k, (pose, shown) in enumerate(zip(piece.poses, piece.shown, strict=True)):
+            clip.set_property(k, "position", "vector3", animation.js_position(pose))
+            clip.set_property(k, "quaternion", "quaternion", animation.js_quaternion(pose))
+            clip.set_property(k, "visible", "bool", bool(shown))
     out.append(commands.SetAnimation(animation.Animation(clips, recording.fps), play=True).lower())
     return out
 
