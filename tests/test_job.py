@@ -140,6 +140,10 @@ def test_a_stage_that_does_not_start_where_the_tool_is_is_refused():
         ({"transfer": [0.0] * 8}, "give a path or a transfer, not both"),
         ({"touches": "side_2"}, "touches 'side_2', not seated"),
         ({"seated": ["side_1"]}, "'side_1' is held and seated"),
+        (
+            {"path": [{"time": 0.0, "xyz": [0, 0, 0]}, {"time": 0.0, "xyz": [0, 0, 0]}]},
+            r"path\[1\].time 0.0 s must be later than path\[0\].time 0.0 s",
+        ),
     ],
 )
 def test_a_bad_stage_is_one_config_error(tmp_path, change, message):

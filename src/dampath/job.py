@@ -57,6 +57,7 @@ from dampath.scenario import (
     ToolPath,
     WaypointConfig,
     check_start,
+    check_times,
     check_workspace,
     no_progress,
     optimal_start,
@@ -115,6 +116,8 @@ class StageConfig(Model):
             raise ValueError(f"stage {self.name!r}: {self.holds!r} is held and seated")
         if self.touches is not None and self.touches not in self.seated:
             raise ValueError(f"stage {self.name!r}: touches {self.touches!r}, not seated")
+        if self.path is not None:
+            check_times(self.path)
         return self
 
 
@@ -273,15 +276,10 @@ class Job:
                 WaypointConfig(time=t, xyz=tuple(p[:3, 3]), rpy=(0.0, 0.0, 0.0))
                 for t, p in zip((0.0, path.duration), path.poses, strict=True)
             )
-        scenario_config = ScenarioConfig(
-            robot=config.robot,
-            scene=config.scene,
-            ik=config.ik,
-            rate_hz=config.rate_hz,
-            start=config.start,
-            path=waypoints,
-            tolerances=config.tolerances,
-        )
+        fields = {"robot": config.robot, "scene": config.scene, "ik": config.ik}
+        fields |= {"rate_hz": config.rate_hz, "start": config.start, "path": waypoints}
+        fields["tolerances"] = config.tolerances
+        scenario_config = validate(ScenarioConfig, fields, f"{self.source}: stages[{k}]")
         return Scenario(scenario_config, self.robot, scene, ik, path, self.source), objectives
 
     def _plan(self, k: int, q: np.ndarray, scene: Scene, ik: IKConfig) -> list[np.ndarray]:

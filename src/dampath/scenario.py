@@ -111,15 +111,8 @@ class ScenarioConfig(Model):
 
     @pydantic.model_validator(mode="after")
     def _times_increase(self) -> ScenarioConfig:
+        check_times(self.path)
         times = [w.time for w in self.path]
-        if times[0] != 0.0:
-            raise ValueError(f"path[0].time must be 0 s, got {times[0]}")
-        for k in range(1, len(times)):
-            if not times[k] > times[k - 1]:
-                raise ValueError(
-                    f"path[{k}].time {times[k]} s must be later than path[{k - 1}].time "
-                    f"{times[k - 1]} s"
-                )
         ticks = round(times[-1] * self.rate_hz)
         if not 1 <= ticks <= MAX_TICKS:
             raise ValueError(
@@ -127,6 +120,19 @@ class ScenarioConfig(Model):
                 f"a run takes 1 to {MAX_TICKS}"
             )
         return self
+
+
+def check_times(path: tuple[WaypointConfig, ...]) -> None:
+    """A path's times start at 0 s and increase, else a ValueError naming the waypoint."""
+    times = [w.time for w in path]
+    if times[0] != 0.0:
+        raise ValueError(f"path[0].time must be 0 s, got {times[0]}")
+    for k in range(1, len(times)):
+        if not times[k] > times[k - 1]:
+            raise ValueError(
+                f"path[{k}].time {times[k]} s must be later than path[{k - 1}].time "
+                f"{times[k - 1]} s"
+            )
 
 
 class ToolPath:
