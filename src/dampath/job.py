@@ -44,7 +44,7 @@ from dampath.config import (
 from dampath.errors import ConfigError, ScenarioError
 from dampath.objective import Posture
 from dampath.planner import Planner
-from dampath.report import judge
+from dampath.report import Verdict, judge
 from dampath.robots import Robot, UrdfRobot, load_robot
 from dampath.scenario import (
     METHODS,
@@ -61,6 +61,7 @@ from dampath.scenario import (
     check_workspace,
     no_progress,
     optimal_start,
+    quintic,
     simulate,
 )
 from dampath.scene import Part, Payload, PayloadConfig, Scene, pose_from_xyz_rpy
@@ -170,12 +171,7 @@ class JointPath:
 
     def configuration(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """q_r(t) (n,) and dq_r/dt (n,)."""
-        t = min(max(t, 0.0), self.duration)
-        k = min(int(np.searchsorted(self.times, t, side="right")) - 1, len(self.vias) - 2)
-        span = self.times[k + 1] - self.times[k]
-        tau = (t - self.times[k]) / span
-        s = tau**3 * (10 - 15 * tau + 6 * tau**2)
-        ds = 30 * tau**2 * (1 - tau) ** 2 / span
+        k, s, ds = quintic(self.times, t)
         step = self.vias[k + 1] - self.vias[k]
         return self.vias[k] + s * step, ds * step
 
@@ -195,17 +191,19 @@ class Resume:
 
 @dataclass
 class StageRun:
-    """A stage's runs (one per method) and their verdicts."""
+    """A stage's runs (one per method) and their verdicts (``judge``), in the same order."""
 
     index: int
     config: StageConfig
     scenario: Scenario
     runs: list[Run]
+    verdicts: list[Verdict]
 
 
 class Job:
     """A loaded job: its configuration, robot, plant scene, IK settings, the payloads of
-    its segments and their seated parts; transfers are planned once, on first use."""
+    its segments, their ``seats`` (4x4, world) and seated solids; transfers are planned
+    once, on first use."""
 
     def __init__(self, config: JobConfig, source: Path) -> None:
         self.config, self.source = config, source
@@ -217,12 +215,11 @@ class Job:
             name: load(PayloadConfig, source.parent / s.payload).to_payload()
             for name, s in config.segments.items()
         }
-        self.seated = {
-            name: self.payloads[name].solid(
-                self.plant.frame(s.frame) @ pose_from_xyz_rpy(s.xyz, s.rpy)
-            )
+        self.seats = {
+            name: self.plant.frame(s.frame) @ pose_from_xyz_rpy(s.xyz, s.rpy)
             for name, s in config.segments.items()
         }
+        self.seated = {name: self.payloads[name].solid(pose) for name, pose in self.seats.items()}
         self.gripper = gripper_bodies(self.robot)
         self.placed = self.robot.placed(self.plant.base_pose)
         self._plans: dict[int, list[np.ndarray]] = {}
@@ -272,15 +269,23 @@ class Job:
             objectives = [Posture(config.transfer.weight, q)]
             speed, dt = config.transfer.speed, 1.0 / config.rate_hz
             path = JointPath(self.placed, vias, speed, objectives[0], dt)
-            waypoints = tuple(
-                WaypointConfig(time=t, xyz=tuple(p[:3, 3]), rpy=(0.0, 0.0, 0.0))
-                for t, p in zip((0.0, path.duration), path.poses, strict=True)
-            )
+            waypoints = _ends(path)
+        return self._scenario(scene, ik, path, waypoints, f"stages[{k}]"), objectives
+
+    def plant_scenario(self, path: ToolPath) -> Scenario:
+        """The plant alone (no payload, no seated segment) along ``path``, with the job's
+        IK settings: what pictures of the whole job are drawn in."""
+        return self._scenario(self.plant, self.ik, path, _ends(path), "the plant")
+
+    def _scenario(
+        self, scene: Scene, ik: IKConfig, path: Any, waypoints: tuple, where: str
+    ) -> Scenario:
+        config = self.config
         fields = {"robot": config.robot, "scene": config.scene, "ik": config.ik}
         fields |= {"rate_hz": config.rate_hz, "start": config.start, "path": waypoints}
         fields["tolerances"] = config.tolerances
-        scenario_config = validate(ScenarioConfig, fields, f"{self.source}: stages[{k}]")
-        return Scenario(scenario_config, self.robot, scene, ik, path, self.source), objectives
+        scenario_config = validate(ScenarioConfig, fields, f"{self.source}: {where}")
+        return Scenario(scenario_config, self.robot, scene, ik, path, self.source)
 
     def _plan(self, k: int, q: np.ndarray, scene: Scene, ik: IKConfig) -> list[np.ndarray]:
         """Stage ``k``'s transfer from ``q``, planned on first use and kept."""
@@ -299,6 +304,15 @@ class Job:
             except ScenarioError as exc:
                 raise ScenarioError(f"stages[{k}] ({stage.name}): {exc}") from None
         return self._plans[k]
+
+
+def _ends(path: Any) -> tuple[WaypointConfig, ...]:
+    """A computed path's first and last tool points as waypoints (world), for the
+    scenario's configuration; the path itself is what the run follows."""
+    return tuple(
+        WaypointConfig(time=t, xyz=tuple(p[:3, 3]), rpy=(0.0, 0.0, 0.0))
+        for t, p in zip((0.0, path.duration), (path.poses[0], path.poses[-1]), strict=True)
+    )
 
 
 def gripper_bodies(robot: Robot) -> frozenset[str]:
@@ -321,7 +335,7 @@ def run_job(
     qp0, ws0 = (METHODS[m](job.robot, first.scene, first.ik_config) for m in METHODS)
     start = optimal_start(first, qp0, ws0)
     check_start(start, first)
-    stages = [StageRun(k, s, first, []) for k, s in enumerate(job.config.stages)]
+    stages = [StageRun(k, s, first, [], []) for k, s in enumerate(job.config.stages)]
     both = set(methods) == set(METHODS)
     for method in methods:
         begin: StartReport | Resume = start
@@ -342,7 +356,8 @@ def run_job(
             with bar_of(f"{method} {stage.config.name}", scenario.ticks) as bar:
                 run = simulate(scenario, solver, begin, shadow, bar.update)
             stage.runs.append(run)
-            if not judge(run, job.robot, scenario).ok:
+            stage.verdicts.append(judge(run, job.robot, scenario))
+            if not stage.verdicts[-1].ok:
                 break  # as a crew stops the job: the later stages are not run
             begin = Resume(run.q[-1], ())
     for stage in stages:

@@ -12,7 +12,7 @@ from __future__ import annotations
 import csv
 import json
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -21,8 +21,7 @@ import numpy as np
 from dampath.distances import DistanceEngine
 from dampath.errors import ScenarioError
 from dampath.meshes import Body, Mesh, body_meshes, outward
-from dampath.scenario import Scenario
-from dampath.scene import pose_from_xyz_rpy
+from dampath.scenario import Scenario, ToolPath
 
 
 @dataclass(frozen=True)
@@ -142,11 +141,13 @@ def load_job_recording(folder: Path, fps: float = 25.0) -> Recording:
 
     summary = json.loads((folder / "summary.json").read_text())
     job = Job.from_yaml(summary["job"])
-    first, _ = job.scenario(0, np.array(job.config.start.seed, dtype=float))
-    scenario = replace(first, scene=job.plant)
     arrays = np.load(folder / "trajectory.npz")
     keys = [method.replace("-", "_") for method in summary["methods"]]
-    times = np.arange(max(1, round(float(arrays[f"{keys[0]}_time"][-1]) * fps))) / fps
+    duration = float(arrays[f"{keys[0]}_time"][-1])
+    q = arrays[f"{keys[0]}_q"]
+    ends = [job.placed.fk(q[0]), job.placed.fk(q[-1])]
+    scenario = job.plant_scenario(ToolPath(ends, [0.0, duration]))
+    times = np.arange(max(1, round(duration * fps))) / fps
     tracks, pieces = [], []
     for method, key in zip(summary["methods"], keys, strict=True):
         q, clearance = arrays[f"{key}_q"], arrays[f"{key}_clearance"]
@@ -167,12 +168,10 @@ def _pieces(job: Any, stages: list[Any], q: np.ndarray) -> list[Piece]:
     seat where it is seated, not shown otherwise."""
     tool = np.array([job.placed.fk(x) for x in q])
     pieces = []
-    for name, segment in job.config.segments.items():
-        payload = job.payloads[name]
-        seat = job.plant.frame(segment.frame) @ pose_from_xyz_rpy(segment.xyz, segment.rpy)
+    for name, payload in job.payloads.items():
         held = np.array([stage.holds == name for stage in stages])
         shown = held | np.array([name in stage.seated for stage in stages])
-        poses = np.where(held[:, None, None], tool @ payload.placement, seat)
+        poses = np.where(held[:, None, None], tool @ payload.placement, job.seats[name])
         solid = payload.solid()
         pieces.append(Piece(name, Mesh(solid.vertices, outward(solid)), poses, shown))
     return pieces

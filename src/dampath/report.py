@@ -94,6 +94,7 @@ def figures(run: Run, verdict: Verdict, rate_hz: float) -> dict:
     set's transitions and the tick times (us) against the period."""
     tick_us = 1e6 * run.tick_time
     period = 1e6 / rate_hz
+    overruns = int(np.sum(tick_us > period))
     return {
         "ticks": len(run.times),
         "max_position_error_m": float(run.position_error.max()),
@@ -110,9 +111,9 @@ def figures(run: Run, verdict: Verdict, rate_hz: float) -> dict:
             "p99": float(np.percentile(tick_us, 99)),
             "max": float(np.max(tick_us)),
             "period": period,
-            "overruns": int(np.sum(tick_us > period)),
+            "overruns": overruns,
         },
-        "overruns": int(np.sum(tick_us > period)),
+        "overruns": overruns,
         "ok": verdict.ok,
         "first_problem": None if verdict.ok else verdict.first_problem(),
     }
@@ -165,8 +166,8 @@ def summarize_job(job: Job, start: StartReport, stages: list[StageRun]) -> dict:
     rows = []
     for stage in stages:
         methods = {
-            run.method: figures(run, judge(run, job.robot, stage.scenario), rate)
-            for run in stage.runs
+            run.method: figures(run, verdict, rate)
+            for run, verdict in zip(stage.runs, stage.verdicts, strict=True)
         }
         row = {
             "name": stage.config.name,
@@ -241,7 +242,7 @@ def write_job(out: Path, stages: list[StageRun], summary: dict) -> None:
             f"{key}_stage": np.concatenate([np.full(len(r.times), k) for k, r in enumerate(runs)]),
             f"{key}_active": np.array([" ".join(a) for r in runs for a in r.active_names]),
         }
-    np.savez(out / "trajectory.npz", **arrays)
+    np.savez_compressed(out / "trajectory.npz", **arrays)
     write_summary(out, summary)
 
 
@@ -296,7 +297,7 @@ def write(out: Path, runs: list[Run], summary: dict, robot: Robot) -> None:
             f"{key}_orientation_error": run.orientation_error,
             f"{key}_clearance": run.clearance,
         } | {f"{key}_clearance_{p}": v for p, v in run.clearance_by_part.items()}
-    np.savez_compressed(out / "trajectory.npz", **arrays)
+    np.savez(out / "trajectory.npz", **arrays)
     write_summary(out, summary)
 
 

@@ -135,6 +135,17 @@ def check_times(path: tuple[WaypointConfig, ...]) -> None:
             )
 
 
+def quintic(times: np.ndarray, t: float) -> tuple[int, float, float]:
+    """At time ``t`` (s, clamped to ``times``), the segment ``k`` of ``times`` (increasing,
+    s) it falls in, and the rest-to-rest profile s = 10 tau^3 - 15 tau^4 + 6 tau^5 of that
+    segment and its rate ds/dt (1/s)."""
+    t = min(max(t, float(times[0])), float(times[-1]))
+    k = min(int(np.searchsorted(times, t, side="right")) - 1, len(times) - 2)
+    span = times[k + 1] - times[k]
+    tau = (t - times[k]) / span
+    return k, tau**3 * (10 - 15 * tau + 6 * tau**2), 30 * tau**2 * (1 - tau) ** 2 / span
+
+
 class ToolPath:
     """Waypoint poses (4x4, world) at ``times`` (s); see the module docstring."""
 
@@ -148,12 +159,7 @@ class ToolPath:
 
     def at(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """Desired tool pose (4x4) and twist ``[v; omega]`` (6,) at time ``t`` (s)."""
-        t = min(max(t, 0.0), self.duration)
-        k = min(int(np.searchsorted(self.times, t, side="right")) - 1, len(self.poses) - 2)
-        span = self.times[k + 1] - self.times[k]
-        tau = (t - self.times[k]) / span
-        s = tau**3 * (10 - 15 * tau + 6 * tau**2)
-        ds = 30 * tau**2 * (1 - tau) ** 2 / span
+        k, s, ds = quintic(self.times, t)
         a, b, phi = self.poses[k], self.poses[k + 1], self._rotvec[k]
         pose = np.eye(4)
         pose[:3, :3] = a[:3, :3] @ pin.exp3(s * phi)
