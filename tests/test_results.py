@@ -18,7 +18,16 @@ import dampath
 from conftest import scenario_copy
 from dampath.cli import Terminated, main
 from dampath.errors import ScenarioError
-from dampath.results import MARKER, STAGING, WRITES, Marker, entry, read_marker, result_folder
+from dampath.results import (
+    MARKER,
+    STAGING,
+    WRITES,
+    Marker,
+    entry,
+    read_marker,
+    result_folder,
+    survey,
+)
 
 
 @pytest.fixture(scope="module")
@@ -231,6 +240,38 @@ def test_a_signal_during_the_commit_does_not_stop_it(tmp_path, monkeypatch):
     assert sent and set(read_marker(out).files) == set(WRITES["job"])
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
     assert signal.getsignal(signal.SIGTERM) in (signal.SIG_DFL, None)
+
+
+@pytest.mark.parametrize("fails", [0, 1, 2])
+def test_a_commit_that_fails_is_marked_as_it_ended(tmp_path, monkeypatch, fails):
+    """A rename that fails in the commit (the ``fails``-th file's): every file in the
+    folder is still dampath's, the earlier run's or this one's, by the marker (a re-run
+    may replace them all, no --force needed), and nothing else is there."""
+    out = tmp_path / "out"
+    with result_folder(out, "job") as staging:
+        for name in WRITES["job"]:
+            (staging / name).write_text(f"earlier {name}")
+    real, files = os.replace, []
+
+    def replace(a, b):
+        if Path(b).name != MARKER:
+            files.append(Path(b).name)
+            if len(files) == fails + 1:
+                raise OSError(5, "Input/output error")
+        real(a, b)
+
+    monkeypatch.setattr(os, "replace", replace)
+    with pytest.raises(OSError), result_folder(out, "job") as staging:
+        for name in WRITES["job"]:
+            (staging / name).write_text(f"new {name}")
+    monkeypatch.setattr(os, "replace", real)
+    found = survey(out)
+    assert found.kind == "job" and found.foreign == ()
+    texts = {name: (out / name).read_text() for name in WRITES["job"]}
+    assert sum(t.startswith("new") for t in texts.values()) == fails
+    with result_folder(out, "job") as staging:  # taken for a run: replaced whole
+        (staging / "summary.json").write_text("{}")
+    assert sorted(p.name for p in out.iterdir()) == [MARKER, "summary.json"]
 
 
 def test_a_file_that_appears_during_the_run_is_never_replaced(tmp_path):

@@ -696,3 +696,39 @@ def test_reset_takes_only_the_solvers_own_rows(scenario):
         with pytest.raises(InputError, match="working_set"):
             ik.reset(bad)
         assert ik.working_set == frozenset({8, 18})
+    ik.reset(i for i in [3, 5])  # an iterator, read once
+    assert ik.working_set == frozenset({3, 5})
+    ik.reset(np.array([8, 18]))  # numpy integers
+    assert ik.working_set == frozenset({8, 18}) and ik.row_name(np.int64(8)) == "joint4/max"
+    for bad in (3, None, [np.True_]):
+        with pytest.raises(InputError, match="working_set"):
+            ik.reset(bad)
+        assert ik.working_set == frozenset({8, 18})
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_a_problem_changed_after_build_is_checked_again(scenario, method):
+    """``solve`` takes a problem changed since ``build``: a non-finite or wrongly shaped
+    field is refused naming it, the next answers as a fresh solver's; another layout is
+    copied and answered as its plain copy."""
+    from dataclasses import replace
+
+    fresh, ik = make_solver(scenario, method), make_solver(scenario, method)
+    q = scenario.scene.home(ik.robot.n)
+    problem = ik.build(q, np.zeros(6), scenario.dt)
+    bad_rows = replace(problem.rows, h=np.full(len(problem.rows), np.nan))
+    for field, changed in (
+        ("problem.c", replace(problem, c=np.full(ik.robot.n, np.nan))),
+        ("problem.M", replace(problem, M=np.eye(3))),
+        ("problem.b", replace(problem, b=np.array([0.0, 0, 0, 0, 0, np.inf]))),
+        ("problem.J", replace(problem, J=problem.J.astype(complex))),
+        ("problem.rows.h", replace(problem, rows=bad_rows)),
+    ):
+        with pytest.raises(InputError, match=field.replace(".", r"\.")):
+            ik.solve(changed)
+    with pytest.raises(InputError, match="TickProblem"):
+        ik.solve("problem")
+    other = replace(problem, M=np.asfortranarray(problem.M), c=problem.c.astype(">f8"))
+    answers = [ik.solve(other), ik.solve(problem)]
+    for mine, theirs in zip(answers, [fresh.solve(problem), fresh.solve(problem)], strict=True):
+        assert np.array_equal(mine.qdot, theirs.qdot) and mine.status == theirs.status

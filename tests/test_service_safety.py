@@ -332,6 +332,37 @@ def test_a_folder_another_user_could_write_is_refused(
     assert not (folder / "dampath.ipc").exists()
 
 
+@pytest.mark.parametrize("kind", ["file", "link", "folder"])
+def test_serve_never_replaces_what_is_not_a_socket_at_its_address(tmp_path, free, kind):
+    """ZeroMQ unlinks whatever is at an ipc path it binds: a user's file there (or a link,
+    or a folder) is refused naming the path, and is left as it was; a stale socket is
+    taken."""
+    notes = tmp_path / "notes.txt"
+    notes.write_text("precious")
+    path = tmp_path / "at.ipc"
+    if kind == "file":
+        path = notes
+    elif kind == "link":
+        path.symlink_to(notes)
+    else:
+        path.mkdir()
+    with pytest.raises(ServiceError, match="is not a socket") as caught:
+        Server(free, "qp", None, f"ipc://{path}")
+    assert str(path) in str(caught.value)
+    assert notes.read_text() == "precious" and (path.exists() or path.is_symlink())
+    stale = tmp_path / "stale.ipc"
+    with Server(free, "qp", None, f"ipc://{stale}"):
+        pass  # binds and, closing, removes its socket
+    import socket as sockets
+
+    left = sockets.socket(sockets.AF_UNIX)
+    left.bind(str(stale))  # a socket nobody listens on, as a server that died leaves
+    left.close()
+    with Server(free, "qp", None, f"ipc://{stale}"):
+        assert stale.exists()
+    assert not stale.exists()
+
+
 # -- shutdown ----------------------------------------------------------------------------------
 
 #: When a try signals: at the loading line, at a moment drawn within the loading and the

@@ -9,11 +9,12 @@ Built by :meth:`dampath.solver.IKSolver.build`; solved by either method.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from dampath.distances import DistanceReport
+from dampath.errors import InputError, as_array
 from dampath.limits import Rows
 
 
@@ -42,3 +43,38 @@ class TickProblem:
     def n(self) -> int:
         """Number of joints."""
         return self.M.shape[0]
+
+    def checked(self, n: int) -> TickProblem:
+        """This problem if it is one for ``n`` joints of finite real arrays with consistent
+        shapes (``q``, ``c``, ``grad_H`` (n,), ``M`` (n, n), ``J`` (6, n), ``b`` (6,); rows
+        ``G`` (k, n), ``h``, ``value``, ``gain`` and integer ``ids`` (k,)), arrays of another
+        layout copied into dampath's; else InputError naming the field. A problem can be
+        changed between ``build`` and ``solve``, so ``solve`` takes it through here."""
+        k = len(self.rows.names)
+        own = {"q": (n,), "c": (n,), "grad_H": (n,), "M": (n, n), "J": (6, n), "b": (6,)}
+        lines = {"G": (k, n), "h": (k,), "value": (k,), "gain": (k,)}
+        mine = {name: _finite(f"problem.{name}", getattr(self, name), shape)
+                for name, shape in own.items()}  # fmt: skip
+        rows = {name: _finite(f"problem.rows.{name}", getattr(self.rows, name), shape)
+                for name, shape in lines.items()}  # fmt: skip
+        ids = np.asarray(self.rows.ids)
+        if ids.shape != (k,) or ids.dtype.kind not in "iu" or len(self.rows.family) != k:
+            raise InputError(
+                f"problem.rows: ids (shape {ids.shape}, {ids.dtype}) and family "
+                f"({len(self.rows.family)} names) must be integers, one per row ({k} rows)"
+            )
+        if not isinstance(self.H, int | float | np.floating) or not np.isfinite(self.H):
+            raise InputError(f"problem.H must be a finite number, got {self.H!r}")
+        same = all(v is getattr(self, k) for k, v in mine.items())
+        if same and all(v is getattr(self.rows, k) for k, v in rows.items()):
+            return self  # as built: nothing copied
+        return replace(self, **mine, rows=replace(self.rows, **rows))
+
+
+def _finite(name: str, value: object, shape: tuple[int, ...]) -> np.ndarray:
+    """``value`` as :func:`dampath.errors.as_array` takes it, every entry finite, else
+    InputError."""
+    array = as_array(name, value, shape)
+    if not np.isfinite(array).all():
+        raise InputError(f"{name} must be finite, got {np.array2string(array, precision=4)}")
+    return array

@@ -8,9 +8,10 @@ still what dampath wrote (a regular file of that size and digest); anything else
 folder is the user's, and dampath never replaces or deletes it.
 
 :func:`result_folder` stages files in a hidden folder inside the results folder and moves
-them in by rename once the block ends (the commit): the old marker is removed first, the
-files are renamed in, the earlier run's files that this run did not write are removed, the
-new marker is renamed in last. A folder without a valid marker is never taken for a run.
+them in by rename once the block ends (the commit): a marker naming the earlier run's files
+and the new ones is renamed in first, then the files, the earlier run's files that this run
+did not write are removed, and the new marker is renamed in last (a commit that fails is
+marked as it ended). A folder without a valid marker is never taken for a run.
 SIGINT and SIGTERM are ignored during the commit (milliseconds: the run is complete) and
 during the clean-up of a failed run, which removes the staging folder and any folder made
 for the run, so that the results folder is left as it was.
@@ -219,8 +220,8 @@ def result_folder(
     out: Path, kind: str, force: bool = False, adds: tuple[str, ...] | None = None
 ) -> Iterator[Path]:
     """A staging folder to write a run of ``kind`` into, committed to ``out`` when the block
-    ends normally (see the module docstring); on any error or interrupt ``out`` is left as
-    it was. Refused before the block (:func:`check_out`, then a folder that cannot be
+    ends normally (see the module docstring); on any error or interrupt before the commit
+    ``out`` is left as it was (a commit that fails, as a rename can, is marked as it ended). Refused before the block (:func:`check_out`, then a folder that cannot be
     written) unless ``out`` can take the run. With ``adds`` (``dampath animate``: the names
     it may write), ``out`` must be a results folder of ``kind``; its files stay, and the
     staged ones join them."""
@@ -257,8 +258,6 @@ def _commit(out: Path, staging: Path, kind: str, add: bool) -> None:
     """Move the staged files into ``out`` and write its marker (see the module docstring);
     a staged file whose name is taken by a file that is not dampath's stops the commit
     before anything is changed."""
-    import dampath  # the version, read once the package is whole
-
     found = survey(out)
     staged = sorted(p.name for p in staging.iterdir())
     taken = [
@@ -273,19 +272,44 @@ def _commit(out: Path, staging: Path, kind: str, add: bool) -> None:
             f"{str(out)!r}: {_names(taken)} appeared there during the run and "
             f"{'is' if len(taken) == 1 else 'are'} not dampath's; nothing was written"
         )
-    files = {name: entry(staging / name) for name in staged}
-    if add:
-        files = {**found.owned, **files}
+    new = {name: entry(staging / name) for name in staged}
+    files = {**found.owned, **new} if add else new
+    # Meanwhile the marker names the earlier run's files and the new ones (a new one's
+    # entry where both have a name): a commit cut short leaves every file dampath wrote
+    # that it names still dampath's, and one that failed is marked as it ended.
+    _mark(out, staging, kind, {**found.owned, **new})
+    try:
+        for name in staged:
+            os.replace(staging / name, out / name)
+        if not add:
+            for name in set(found.owned) - set(staged):
+                (out / name).unlink(missing_ok=True)  # the earlier run's, not rewritten
+    except OSError:
+        _mark(out, staging, kind, _as_found(out, found.owned, new))
+        raise
+    _mark(out, staging, kind, files)
+    staging.rmdir()
+
+
+def _mark(out: Path, staging: Path, kind: str, files: dict[str, Entry]) -> None:
+    """Write ``out``'s marker naming ``files``, by rename (staged in ``staging``)."""
+    import dampath  # the version, read once the package is whole
+
     marker = Marker(dampath=dampath.__version__, kind=kind, files=files)
     (staging / MARKER).write_text(marker.model_dump_json(indent=2) + "\n", encoding="utf-8")
-    (out / MARKER).unlink(missing_ok=True)  # from here on the folder is not taken for a run
-    for name in staged:
-        os.replace(staging / name, out / name)
-    if not add:
-        for name in set(found.owned) - set(staged):
-            (out / name).unlink(missing_ok=True)  # the earlier run's, not rewritten
     os.replace(staging / MARKER, out / MARKER)
-    staging.rmdir()
+
+
+def _as_found(out: Path, old: dict[str, Entry], new: dict[str, Entry]) -> dict[str, Entry]:
+    """The files of ``out`` that are as the earlier run (``old``) or this one (``new``)
+    wrote them, with their entries."""
+    found = {}
+    for name in {*old, *new}:
+        if _is_regular(out / name):
+            now = entry(out / name)
+            if now in (old.get(name), new.get(name)):
+                found[name] = now
+    return found
 
 
 __all__ = [

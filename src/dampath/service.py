@@ -20,7 +20,9 @@ from __future__ import annotations
 
 import gc
 import ipaddress
+import os
 import socket
+import stat
 import struct
 import sys
 import time
@@ -311,7 +313,9 @@ class Server:
             self._authenticator.stop()
         self.context.term()
         if self._bound and self.address.startswith("ipc://"):
-            Path(self.address[6:]).unlink(missing_ok=True)
+            path = self.address[6:]
+            if _socket_or_nothing(path):  # not a file put there since
+                Path(path).unlink(missing_ok=True)
 
     def __enter__(self) -> Server:
         return self
@@ -490,13 +494,26 @@ def bind(sock: zmq.Socket, address: str) -> None:
         path = address[6:]
         if _listening(path):
             raise ServiceError(f"{address} is in use: another dampath serve answers there")
-        Path(path).unlink(missing_ok=True)  # a stale file from a server that died
+        if not _socket_or_nothing(path):  # ZeroMQ would unlink whatever is there
+            raise ServiceError(
+                f"{address}: {path} exists and is not a socket; dampath serve does not "
+                "replace it (remove it, or bind another address)"
+            )
+        Path(path).unlink(missing_ok=True)  # a stale socket from a server that died
     try:
         sock.bind(address)
     except zmq.ZMQError as exc:
         if exc.errno == zmq.EADDRINUSE:
             raise ServiceError(f"{address} is in use: another server listens there") from None
         raise ServiceError(f"cannot bind {address}: {exc.strerror}") from None
+
+
+def _socket_or_nothing(path: str) -> bool:
+    """Whether ``path`` is a Unix socket (not followed if a symlink) or nothing."""
+    try:
+        return stat.S_ISSOCK(os.lstat(path).st_mode)
+    except FileNotFoundError:
+        return True
 
 
 def _listening(path: str) -> bool:

@@ -161,15 +161,14 @@ class IKSolver(abc.ABC):
         not depend on what the solver did before. Every id must be one of this solver's
         rows (:meth:`row_name`), else InputError and nothing changes."""
         try:
-            if any(isinstance(i, bool | np.bool_) for i in working_set):
-                raise TypeError  # True is no row id, even if Python counts it as 1
-            ids = frozenset(operator.index(i) for i in working_set)
+            given = list(working_set)  # read once: an iterator is used up by reading
         except TypeError:
             raise InputError(
-                f"working_set must hold integer row ids, got {short(working_set)}"
+                f"working_set must be a list of row ids, got {short(working_set)}"
             ) from None
+        ids = frozenset(_row_id(i, "working_set") for i in given)
         for i in sorted(ids):
-            self.row_name(i)  # InputError for an id that is no row
+            self._name(i, "working_set")  # InputError for an id that is no row
         self._reset(ids)
 
     def row_name(self, row: int) -> str:
@@ -177,18 +176,21 @@ class IKSolver(abc.ABC):
         InputError when this solver has no such row: ids 1.. of the fixed rows (joint,
         velocity and user limits), then the distance rows, rank by rank, up to the most
         collision pairs a monitored pair has."""
-        if isinstance(row, int) and not isinstance(row, bool):
-            for first, limit in zip(self._first_ids, self.limits, strict=True):
-                local = row - first
-                if isinstance(limit, DistanceLimits):
-                    if 0 <= local < len(limit.names) * self._ranks:
-                        return limit.row_name(local)
-                elif 0 <= local < len(limit.names):
-                    return limit.names[local]
+        return self._name(_row_id(row, "row"), "row")
+
+    def _name(self, row: int, what: str) -> str:
+        """:meth:`row_name` of the int ``row``; its error names ``what``."""
+        for first, limit in zip(self._first_ids, self.limits, strict=True):
+            local = row - first
+            if isinstance(limit, DistanceLimits):
+                if 0 <= local < len(limit.names) * self._ranks:
+                    return limit.row_name(local)
+            elif 0 <= local < len(limit.names):
+                return limit.names[local]
         last = self._first_ids[-1] + len(self.limits[-1].names) - 1
         if self.engine is not None:
             last = self._first_ids[-1] + len(self.engine.names) * self._ranks - 1
-        raise InputError(f"working_set: no row of id {short(row)}; ids are 1..{last}")
+        raise InputError(f"{what}: no row of id {row}; ids are 1..{last}")
 
     @property
     def _ranks(self) -> int:
@@ -324,19 +326,27 @@ class IKSolver(abc.ABC):
 
     @exclusive
     def solve(self, problem: TickProblem) -> StepResult:
-        """The tick's answer to ``problem``; ``timings`` gain ``solve`` and ``total``."""
-        return self._answer(problem)
+        """The tick's answer to ``problem``, as :meth:`build` made it or changed since
+        (checked again: :meth:`TickProblem.checked`); ``timings`` gain ``solve`` and
+        ``total``."""
+        if not isinstance(problem, TickProblem):
+            raise InputError(f"solve takes a TickProblem, got {type(problem).__name__}")
+        return self._answer(problem.checked(self.robot.n))
 
     def _answer(self, problem: TickProblem) -> StepResult:
         """The method's answer, its status ``recovering`` where the problem is a recovery,
         and no joint faster than its velocity limit: an answer past one by a backend's
-        tolerance is put back on it."""
+        tolerance is put back on it (a non-finite one is ``infeasible``, qdot = 0)."""
         start = time.perf_counter()
         result = self._solve(problem)
         if problem.recovering and result.status in (StepStatus.SOLVED, StepStatus.TASK_RELAXED):
             result.status = StepStatus.RECOVERING
         if not kernels.inside(result.qdot, *self._speeds):
-            result.qdot = np.clip(result.qdot, *self._speeds)
+            if np.isfinite(result.qdot).all():
+                result.qdot = np.clip(result.qdot, *self._speeds)
+            else:  # never from a checked problem: the guard behind the checks
+                result.qdot = np.zeros_like(result.qdot)
+                result.status = StepStatus.INFEASIBLE
         result.timings["solve"] = time.perf_counter() - start
         result.timings["total"] = sum(result.timings.values())
         return result
@@ -382,6 +392,17 @@ class IKSolver(abc.ABC):
         if self._probe is None:
             self._probe = TickState(self.robot)
         return self._probe.update(self.check_q(q))
+
+
+def _row_id(value: object, what: str) -> int:
+    """``value`` as a row id: a Python or numpy integer, not a bool (True is no row id,
+    even if Python counts it as 1), else InputError naming ``what``."""
+    try:
+        if isinstance(value, bool | np.bool_):
+            raise TypeError
+        return operator.index(value)  # type: ignore[arg-type]
+    except TypeError:
+        raise InputError(f"{what}: integer row ids only, got {short(value)}") from None
 
 
 def check_rows(limit: Limit, rows: Rows, n: int) -> Rows:
