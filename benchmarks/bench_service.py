@@ -14,7 +14,8 @@
   to be its request's, once.
 
 Run by ``make bench`` (or ``python benchmarks/bench_service.py [ticks]``); writes
-``results/service.json`` and the service section of ``README.md``, and prints it.
+``results/service/service.json`` (a results folder of its own) and the service section of
+``README.md``, and prints it.
 """
 
 from __future__ import annotations
@@ -36,6 +37,7 @@ from dampath import benchmark, protocol
 from dampath.client import Client
 from dampath.protocol import array
 from dampath.realtime import gc_paused
+from dampath.results import result_folder
 from dampath.scenario import Scenario
 
 HERE = Path(__file__).resolve().parent
@@ -285,8 +287,8 @@ def main(ticks: int = 2000) -> dict:
             "overhead": overhead(ticks, folder),
             "load": load(HERE.parent / "configs" / "free_space.yaml", folder),
         }
-    (HERE / "results").mkdir(exist_ok=True)
-    (HERE / "results" / "service.json").write_text(json.dumps(result, indent=2) + "\n")
+    with result_folder(HERE / "results" / "service", "bench") as staging:  # beside make bench's
+        (staging / "service.json").write_text(json.dumps(result, indent=2) + "\n")
     benchmark.replace_section(HERE / "README.md", markdown(result), "service")
     print(markdown(result))
     return result

@@ -14,6 +14,7 @@ from conftest import CONFIGS, scenario_copy
 from dampath import benchmark
 from dampath.cli import main
 from dampath.distances.narrow_phase import cpp_chosen
+from dampath.results import survey
 from dampath.scenario import Scenario
 
 
@@ -68,6 +69,28 @@ def test_bench_command_writes_its_files(tmp_path, capsys):
     assert json.loads((out / "latest.json").read_text())["ticks"] == 12
     assert "| native floor |" in readme.read_text()
     assert main(["bench", "--ticks", "3", "--out", str(out), "--no-scaling"]) == 2
+
+
+def test_bench_never_writes_over_a_file_it_did_not_write(tmp_path, capsys):
+    """``--out`` is a results folder of kind ``bench``: a user's ``latest.json`` there is
+    refused before anything is timed, even with --force, and left as it was; a user's
+    other file is refused without --force and kept with it; the repository's own
+    ``benchmarks/results`` is one (with ``service/`` of bench_service.py inside)."""
+    out = tmp_path / "mine"
+    out.mkdir()
+    (out / "latest.json").write_text("the user's")
+    args = ["bench", str(CONFIGS / "nozzle_dam.yaml"), "--ticks", "12", "--no-scaling"]
+    for force in ([], ["--force"]):
+        assert main([*args, "--out", str(out), *force]) == 2
+        assert "did not write" in capsys.readouterr().err
+        assert sorted(p.name for p in out.iterdir()) == ["latest.json"]
+        assert (out / "latest.json").read_text() == "the user's"
+    (out / "latest.json").rename(out / "notes.txt")
+    assert main([*args, "--out", str(out), "--force"]) == 0
+    assert (out / "notes.txt").read_text() == "the user's"
+    assert json.loads((out / "latest.json").read_text())["ticks"] == 12
+    found = survey(Path(__file__).resolve().parents[1] / "benchmarks" / "results")
+    assert found.kind == "bench" and found.foreign == () and found.nested == ("service",)
 
 
 @pytest.mark.skipif(not cpp_chosen(), reason="the breakdown times the C++ narrow phase")

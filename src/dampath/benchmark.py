@@ -42,6 +42,7 @@ from dampath.errors import ScenarioError
 from dampath.qp import SOLVER_SETTINGS, VelocityIK, daqp_arrays, tick_qp
 from dampath.realtime import gc_paused
 from dampath.result import StepResult
+from dampath.results import result_folder
 from dampath.robots.robot import Robot
 from dampath.scenario import Scenario, make_solver, optimal_start
 from dampath.scene import Scene
@@ -475,12 +476,19 @@ def plot_scaling(result: dict, out: Path) -> list[Path]:
 
 
 def run(
-    scenario_path: Path, ticks: int | None, out: Path, readme: Path | None, scaling: bool = True
+    scenario_path: Path,
+    ticks: int | None,
+    out: Path,
+    readme: Path | None,
+    scaling: bool = True,
+    force: bool = False,
 ) -> dict:
-    """The whole benchmark: the table's rows, the scaling studies, the files. ``ticks``
-    consecutive states (None: the scenario's whole path; the longer, the steadier a
-    p99 on a shared machine). What cannot be used is refused before anything is timed:
-    more ticks than the path has states, an ``out`` that cannot be written, a ``readme``
+    """The whole benchmark: the table's rows, the scaling studies, the files, written into
+    ``out`` as a results folder of kind ``bench`` (:func:`dampath.results.result_folder`:
+    never over a file dampath did not write; ``force`` to write beside such files).
+    ``ticks`` consecutive states (None: the scenario's whole path; the longer, the steadier
+    a p99 on a shared machine). What cannot be used is refused before anything is timed:
+    more ticks than the path has states, an ``out`` that cannot take the run, a ``readme``
     without a bench section to update (:func:`check_readme`)."""
     scenario = Scenario.from_yaml(scenario_path)
     if ticks is not None and not 1 <= ticks <= scenario.ticks:
@@ -491,18 +499,17 @@ def run(
     ticks = scenario.ticks if ticks is None else ticks
     if readme is not None:
         check_readme(readme)
-    _check_writable(out)
-    result = measure(scenario, ticks)
-    if scaling:
-        states = path_states(scenario, min(ticks, 1000) + 50)
-        result["scaling"] = {
-            "pairs": scaling_pairs(scenario, [0.006, 0.003, 0.0015], states),
-            "joints": scaling_joints([7, 10, 15, 20, 25, 30], min(ticks, 1000)),
-        }
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "latest.json").write_text(json.dumps(result, indent=2) + "\n")
-    if scaling:
-        plot_scaling(result, out)
+    with result_folder(out, "bench", force) as staging:
+        result = measure(scenario, ticks)
+        if scaling:
+            states = path_states(scenario, min(ticks, 1000) + 50)
+            result["scaling"] = {
+                "pairs": scaling_pairs(scenario, [0.006, 0.003, 0.0015], states),
+                "joints": scaling_joints([7, 10, 15, 20, 25, 30], min(ticks, 1000)),
+            }
+        (staging / "latest.json").write_text(json.dumps(result, indent=2) + "\n")
+        if scaling:
+            plot_scaling(result, staging)
     if readme is not None:
         replace_section(readme, markdown(result))
     return result
@@ -529,16 +536,6 @@ def check_readme(readme: Path, name: str = "bench") -> None:
         raise ScenarioError(f"{where} cannot be written: {exc.strerror}") from None
     if not (begin in content and end in content.split(begin, 1)[1]):
         raise ScenarioError(f"{where} has no section {begin} ... {end} to update")
-
-
-def _check_writable(out: Path) -> None:
-    """``out`` must be a folder (or one that can be made) where a file can be written."""
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        with tempfile.TemporaryFile(dir=out):
-            pass
-    except OSError as exc:
-        raise ScenarioError(f"--out {str(out)!r} cannot be written: {exc.strerror}") from None
 
 
 def replace_section(readme: Path, text: str, name: str = "bench") -> None:

@@ -203,7 +203,7 @@ def bench(args: argparse.Namespace) -> str:
         raise ScenarioError(f"--ticks must be at least 10, got {args.ticks}")
     readme = Path(args.readme) if args.readme else None
     result = benchmark.run(
-        Path(args.config), args.ticks, Path(args.out), readme, not args.no_scaling
+        Path(args.config), args.ticks, Path(args.out), readme, not args.no_scaling, args.force
     )
     return benchmark.table(result) + f"\nwrote {Path(args.out) / 'latest.json'}"
 
@@ -483,6 +483,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--readme", default=None, help="a README whose bench section to update (none by default)"
     )
     bench.add_argument("--no-scaling", action="store_true", help="skip the scaling studies")
+    bench.add_argument("--force", action="store_true", help=FORCE_HELP)
     return parser
 
 

@@ -2,10 +2,10 @@
 folder), and the one way it writes there.
 
 A results folder holds dampath's files and a marker, ``.dampath-results.json``: the dampath
-version, the kind of run (``simulate`` or ``job``) and the manifest, each file dampath wrote
-with its size (bytes) and SHA-256. A file is dampath's when the manifest names it and it is
-still what dampath wrote (a regular file of that size and digest); anything else in the
-folder is the user's, and dampath never replaces or deletes it.
+version, the kind of run (``simulate``, ``job`` or ``bench``) and the manifest, each file
+dampath wrote with its size (bytes) and SHA-256. A file is dampath's when the manifest names
+it and it is still what dampath wrote (a regular file of that size and digest); anything
+else in the folder is the user's, and dampath never replaces or deletes it.
 
 :func:`result_folder` stages files in a hidden folder inside the results folder and moves
 them in by rename once the block ends (the commit): a marker naming the earlier run's files
@@ -59,6 +59,7 @@ WRITES = {
         *PICTURES,
     ),
     "job": ("summary.json", "trajectory.npz", "viewer.html"),
+    "bench": ("latest.json", "scaling_pairs.png", "scaling_joints.png", "service.json"),
 }
 
 FileName = Annotated[str, pydantic.Field(min_length=1, max_length=255, pattern=r"^[^/\\\x00]+$")]
@@ -76,7 +77,7 @@ class Marker(Model):
     run and the manifest of the files it wrote there."""
 
     dampath: Annotated[str, pydantic.Field(min_length=1, max_length=64)]
-    kind: Literal["simulate", "job"]
+    kind: Literal["simulate", "job", "bench"]
     files: dict[FileName, Entry]
 
     @pydantic.model_validator(mode="after")
@@ -221,7 +222,8 @@ def result_folder(
 ) -> Iterator[Path]:
     """A staging folder to write a run of ``kind`` into, committed to ``out`` when the block
     ends normally (see the module docstring); on any error or interrupt before the commit
-    ``out`` is left as it was (a commit that fails, as a rename can, is marked as it ended). Refused before the block (:func:`check_out`, then a folder that cannot be
+    ``out`` is left as it was (a commit that fails, as a rename can, is marked as it
+    ended). Refused before the block (:func:`check_out`, then a folder that cannot be
     written) unless ``out`` can take the run. With ``adds`` (``dampath animate``: the names
     it may write), ``out`` must be a results folder of ``kind``; its files stay, and the
     staged ones join them."""
