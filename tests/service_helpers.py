@@ -21,12 +21,12 @@ from dampath.service import Server
 
 @contextmanager
 def serving(
-    scenario: Scenario, address: str | None, method: str = "qp", **options
+    scenario: Scenario, address: str | None, method: str = "qp", poll: float = 0.01, **options
 ) -> Iterator[Server]:
-    """A server answering in a thread of this process."""
+    """A server answering in a thread of this process (idle for ``poll`` s at most)."""
     server = Server(scenario, method, None, address, **options)
     stop = threading.Event()
-    thread = threading.Thread(target=server.serve, args=(stop.is_set, 0.01), daemon=True)
+    thread = threading.Thread(target=server.serve, args=(stop.is_set, poll), daemon=True)
     thread.start()
     try:
         yield server

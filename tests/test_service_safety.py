@@ -175,6 +175,18 @@ def test_a_gone_clients_session_ends_after_the_grace_and_busy_only_when_all_are_
         c.close(0)
 
 
+def test_a_gone_clients_session_ends_while_another_keeps_the_server_busy(free, address):
+    """A server never idle (requests come faster than its poll of 2 s) still ends the
+    session of a client that went, once its grace is over."""
+    with serving(free, address, poll=2.0, grace=0.2) as server:
+        a, b = raw(address), raw(address)
+        assert ask(a, request("open"))["ok"] and ask(b, request("open"))["ok"]
+        a.close(0)
+        busy = lambda: ask(b, request("info"))["ok"] and len(server.sessions) == 1  # noqa: E731
+        assert until(busy)
+        b.close(0)
+
+
 def test_a_tick_without_a_session_is_refused_naming_open(free, address):
     with serving(free, address):
         sock = raw(address)

@@ -49,6 +49,8 @@ HARD_LIMIT = 16 << 20
 STEP_FIELDS = frozenset({"q", "xdot_d", "dt", "target"})
 #: The most ids a ``reset`` takes.
 MAX_IDS = protocol.MAX_ELEMENTS
+#: Seconds between two looks for sessions whose grace is over, while requests come in.
+EXPIRE_EVERY = 0.1
 #: The socket monitor's events the server follows: a connection made, a connection ended.
 EVENTS = zmq.EVENT_ACCEPTED | zmq.EVENT_DISCONNECTED
 #: A monitor event's first frame: the event (uint16) and its value, here the fd (uint32).
@@ -108,6 +110,7 @@ class Server:
         self.opened = self.requests = self.errors = self.dropped = 0
         self._bound, self._authenticator, self.monitor = False, None, None
         self._created: bytes | None = None  # the peer whose session the request made
+        self._expiry = 0.0  # time.monotonic() of the next look for ended sessions
         self.context = zmq.Context()
         self.socket = self.context.socket(zmq.ROUTER)
         try:
@@ -155,7 +158,7 @@ class Server:
         """Answer one message from the ROUTER socket (its frames, the first the routing id,
         read with its connection), unless its connection has gone: a request left behind by
         a client that went or reconnected, which nobody waits for. What can wait is done
-        after the reply: the monitor's events, an error's garbage."""
+        after the reply: the monitor's events, an error's garbage, the ended sessions."""
         peer, fd = frames[0].bytes, frames[0].get(zmq.SRCFD)
         if self.connections.get(fd) != peer:  # a new connection, or one that has gone
             self.follow()  # every connection event up to this message
@@ -167,6 +170,8 @@ class Server:
         self.follow()
         if self.errors != errors:
             gc.collect(0)  # a raise from inside an except block leaves a cycle (its frame)
+        if time.monotonic() > self._expiry:  # busy: the idle loop's look, now and then
+            self.expire()
 
     def answer(self, frames: list[bytes]) -> None:
         """Reply to one message from the ROUTER socket: [peer, b"", request] from REQ,
@@ -296,8 +301,10 @@ class Server:
             session.detached = time.monotonic()
 
     def expire(self) -> None:
-        """End the sessions whose client has been gone for more than ``grace`` s."""
+        """End the sessions whose client has been gone for more than ``grace`` s (looked
+        for when idle, and every ``EXPIRE_EVERY`` s while requests come in)."""
         now = time.monotonic()
+        self._expiry = now + EXPIRE_EVERY
         gone = [p for p, s in self.sessions.items() if s.detached is not None]
         for peer in gone:
             if now - self.sessions[peer].detached > self.grace:  # type: ignore[operator]
