@@ -380,6 +380,27 @@ def test_urdfs_dampath_cannot_control_are_refused(tmp_path, kind, axis, mimic, m
         (lambda: dampath.VelocityIK(dampath.kaerot(), limits=[object()]), InputError, "limits"),
         (lambda: dampath.VelocityIK(dampath.kaerot(), objectives=[3]), InputError, "objectives"),
         (lambda: dampath.kaerot().fk_base("eight"), InputError, "q must hold real numbers"),
+        (
+            lambda: dampath.kaerot().fk_base(np.ma.array(np.zeros(8), mask=[1] + [0] * 7)),
+            InputError,
+            "q has masked entries",
+        ),
+        (
+            lambda: dampath.kaerot().check_within_limits(["0.25"] * 8, "field 'robot.home'"),
+            ConfigError,
+            "robot.home' must hold real numbers",
+        ),
+        (
+            lambda: dampath.WorkingSetIK(dampath.kaerot()).second_order(np.zeros(8), [2.7]),
+            InputError,
+            "integer row ids",
+        ),
+        (
+            lambda: dampath.pose_error(np.eye(4), np.full((4, 4), np.nan)),
+            InputError,
+            "target must be a finite 4x4 pose",
+        ),
+        (lambda: dampath.pose_error([[1, 0], [0, 1]], np.eye(4)), InputError, "pose"),
     ],
 )
 def test_small_misuses_give_dampath_errors(call, error, message):

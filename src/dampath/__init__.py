@@ -21,6 +21,7 @@ EXPORTS = {
     "IKConfig": "dampath.config",
     "DistanceEngine": "dampath.distances",
     "DistanceReport": "dampath.distances",
+    "ConcurrencyError": "dampath.errors",
     "ConfigError": "dampath.errors",
     "DampathError": "dampath.errors",
     "InputError": "dampath.errors",
@@ -117,6 +118,7 @@ except PackageNotFoundError:  # running from a source tree that is not installed
 
 __all__ = [  # noqa: F822 -- Client is loaded on first use
     "Client",
+    "ConcurrencyError",
     "ConfigError",
     "DampathError",
     "DistanceEngine",

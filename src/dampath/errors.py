@@ -95,13 +95,15 @@ def as_array(name: str, value: object, shape: tuple[int, ...]) -> np.ndarray:
 
     Real numbers only: arrays of floats or integers of any layout, strides, alignment or
     byte order, and lists of Python or numpy reals. Complex, boolean, string and object
-    values are refused, never converted. The entries are not checked: see
-    :func:`as_vector`."""
+    values are refused, never converted, and so are masked arrays with masked entries. The
+    entries are not checked: see :func:`as_vector`."""
     if type(value) is np.ndarray and value.dtype == np.float64 and value.flags.carray:
         array = value
     else:
         if isinstance(value, list | tuple) and not _real_items(value):
             raise InputError(f"{name} must hold real numbers only, got {short(value)}")
+        if np.ma.is_masked(value):  # its hidden entries would be read as numbers
+            raise InputError(f"{name} has masked entries: give the values, got {short(value)}")
         try:
             raw = np.asarray(value)
         except (TypeError, ValueError) as exc:

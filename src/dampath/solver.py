@@ -166,7 +166,7 @@ class IKSolver(abc.ABC):
             raise InputError(
                 f"working_set must be a list of row ids, got {short(working_set)}"
             ) from None
-        ids = frozenset(_row_id(i, "working_set") for i in given)
+        ids = frozenset(row_id(i, "working_set") for i in given)
         for i in sorted(ids):
             self._name(i, "working_set")  # InputError for an id that is no row
         self._reset(ids)
@@ -176,7 +176,7 @@ class IKSolver(abc.ABC):
         InputError when this solver has no such row: ids 1.. of the fixed rows (joint,
         velocity and user limits), then the distance rows, rank by rank, up to the most
         collision pairs a monitored pair has."""
-        return self._name(_row_id(row, "row"), "row")
+        return self._name(row_id(row, "row"), "row")
 
     def _name(self, row: int, what: str) -> str:
         """:meth:`row_name` of the int ``row``; its error names ``what``."""
@@ -394,7 +394,7 @@ class IKSolver(abc.ABC):
         return self._probe.update(self.check_q(q))
 
 
-def _row_id(value: object, what: str) -> int:
+def row_id(value: object, what: str = "row") -> int:
     """``value`` as a row id: a Python or numpy integer, not a bool (True is no row id,
     even if Python counts it as 1), else InputError naming ``what``."""
     try:

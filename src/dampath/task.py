@@ -18,10 +18,11 @@ from dampath.robots.robot import Robot
 from dampath.state import TickState
 
 
-def pose_error(pose: np.ndarray, target: np.ndarray) -> np.ndarray:
-    """``[p_d - p; log3(R_d R^T)]`` (m, rad), world frame, from two 4x4 poses (log3 as
-    Pinocchio's, in the kernels)."""
-    return kernels.pose_error(pose, target)
+def pose_error(pose: object, target: object) -> np.ndarray:
+    """``[p_d - p; log3(R_d R^T)]`` (m, rad), world frame, from two 4x4 rigid transforms
+    (:func:`dampath.errors.as_pose`, else InputError; log3 as Pinocchio's, in the
+    kernels)."""
+    return kernels.pose_error(as_pose("pose", pose), as_pose("target", target))
 
 
 def check_target(target: object) -> np.ndarray:

@@ -31,7 +31,7 @@ import coal
 import numpy as np
 import pinocchio as pin
 
-from dampath.errors import ConfigError, RobotModelError, as_pose, as_vector
+from dampath.errors import ConfigError, InputError, RobotModelError, as_pose, as_vector
 
 
 @dataclass(frozen=True)
@@ -182,9 +182,10 @@ class Robot:
     def check_within_limits(self, q: object, field: str) -> np.ndarray:
         """``q`` as a configuration of this robot inside its joint limits, or a ConfigError
         naming ``field`` and the first joint outside them."""
-        values = np.asarray(q, dtype=float)
-        if values.shape != (self.n,) or not np.isfinite(values).all():
-            raise ConfigError(f"{field} must hold {self.n} finite joint values, got {list(values)}")
+        try:
+            values = as_vector(field, q, self.n)
+        except InputError as exc:
+            raise ConfigError(str(exc)) from None
         outside = np.flatnonzero((values < self.limits.lower) | (values > self.limits.upper))
         if outside.size:
             k = int(outside[0])
