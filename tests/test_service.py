@@ -254,9 +254,9 @@ def test_a_bad_argument_is_refused_by_the_client_before_anything_is_sent(free, a
             (lambda: client.step(q, np.zeros(6), math.nan), "dt must be a finite number"),
             (lambda: client.step(q, np.zeros(6), 1e-3, np.eye(3)), "target must have shape"),
             (lambda: client.step(q, np.zeros(6), 1e-3, bad), "target must have an orthonormal"),
-            (lambda: client.reset([True]), "working_set must hold"),
-            (lambda: client.reset("12"), "working_set must hold"),
-            (lambda: client.reset([1.5]), "working_set must hold"),
+            (lambda: client.reset([True]), "working_set"),
+            (lambda: client.reset("12"), "working_set"),
+            (lambda: client.reset([1.5]), "working_set"),
             (lambda: client.distances(q[:3]), "q must have shape"),
             (lambda: client.fk(np.full(8, np.inf)), "q must be finite"),
         ]

@@ -25,7 +25,7 @@ from dampath.errors import (
     DampathError,
     RobotModelError,
     ScenarioError,
-    as_positive,
+    as_wait,
     clip,
 )
 from dampath.job import Job, run_job
@@ -123,7 +123,7 @@ def simulate(args: argparse.Namespace) -> tuple[str, int]:
     """Run the scenario; write the result files; the summary table and the exit code."""
     check_fps(args.fps, "--fps")
     if args.via:
-        as_positive("--timeout", args.timeout, "s", high=MAX_TIMEOUT)
+        as_wait("--timeout", args.timeout)
     figures = None if args.no_figures else _figures()
     pictures = _pictures() if args.animate else None
     scenario = Scenario.from_yaml(args.config)
@@ -411,8 +411,6 @@ FORCE_HELP = (
     "write into a folder that holds other files too: they stay, only dampath's own are "
     "replaced (a file of a name dampath writes that is not dampath's is still refused)"
 )
-#: The longest --timeout of a request through the service (s).
-MAX_TIMEOUT = 3600.0
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -15,7 +15,6 @@ the server later.
 from __future__ import annotations
 
 import math
-import operator
 import os
 import time
 from dataclasses import dataclass, field
@@ -27,10 +26,17 @@ import zmq
 import zmq.auth
 
 from dampath import errors, protocol
-from dampath.errors import InputError, ServiceError, as_pose, as_positive, as_vector
+from dampath.errors import (
+    ServiceError,
+    as_period,
+    as_pose,
+    as_twist,
+    as_vector,
+    as_wait,
+    row_ids,
+)
 from dampath.protocol import array, from_array
 from dampath.result import StepResult, StepStatus
-from dampath.solver import MAX_PERIOD, MAX_TWIST, MIN_PERIOD
 
 if TYPE_CHECKING:
     from dampath.distances import DistanceReport
@@ -48,8 +54,6 @@ RAISED = {
         "ConcurrencyError",
     )
 }
-#: The longest a call may be given to wait (s).
-MAX_TIMEOUT = 3600.0
 #: A status by its value; a 1-d array's shape of any length.
 STATUSES = {status.value: status for status in StepStatus}
 ANY = (-1,)
@@ -94,8 +98,8 @@ class Client:
         keys: Path | str | None = None,
         spin: bool = False,
     ) -> None:
-        self.timeout = _seconds("timeout", timeout)
-        self.connect_timeout = _seconds("connect_timeout", connect_timeout)
+        self.timeout = as_wait("timeout", timeout)
+        self.connect_timeout = as_wait("connect_timeout", connect_timeout)
         if address is None:
             address = protocol.default_address()
         self.address = protocol.check_address(address)
@@ -239,8 +243,8 @@ class Client:
         (s), optional ``target`` (4x4, world: :meth:`fk`)."""
         params = {
             "q": array(as_vector("q", q, self.n)),
-            "xdot_d": array(as_vector("xdot_d", xdot_d, 6, MAX_TWIST)),
-            "dt": as_positive("dt", dt, "seconds", MAX_PERIOD, MIN_PERIOD),
+            "xdot_d": array(as_twist(xdot_d)),
+            "dt": as_period(dt),
         }
         if target is not None:
             params["target"] = array(as_pose("target", target))
@@ -266,7 +270,7 @@ class Client:
 
     def reset(self, working_set: object = ()) -> None:
         """Start this client's next tick from the rows ``working_set`` (ids): W(0)."""
-        self.call("reset", {"working_set": _ids(working_set)})
+        self.call("reset", {"working_set": row_ids(working_set, most=protocol.MAX_ELEMENTS)})
 
     def distances(self, q: object) -> Clearance:
         """The clearance report at ``q`` (n,)."""
@@ -295,34 +299,6 @@ class Client:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
-
-
-def _seconds(name: str, value: object) -> float:
-    """A wait in seconds: a real number in (0, ``MAX_TIMEOUT``], else InputError."""
-    return as_positive(name, value, "seconds", MAX_TIMEOUT)
-
-
-def _ids(working_set: object) -> list[int]:
-    """Row ids as a list of ints (no bools, at most ``protocol.MAX_ELEMENTS``), else
-    InputError; the server says whether each is a row."""
-    try:
-        if isinstance(working_set, str | bytes | dict):
-            raise TypeError
-        ids = [_id(i) for i in working_set]  # type: ignore[attr-defined]
-    except TypeError:
-        ids = None
-    if ids is None or len(ids) > protocol.MAX_ELEMENTS:
-        raise InputError(
-            f"working_set must hold at most {protocol.MAX_ELEMENTS} integer row ids, "
-            f"got {errors.short(working_set)}"
-        )
-    return ids
-
-
-def _id(value: object) -> int:
-    if isinstance(value, bool | np.bool_):
-        raise TypeError
-    return operator.index(value)  # type: ignore[arg-type]
 
 
 def _curve_keys(folder: Path) -> tuple[bytes, bytes, bytes]:

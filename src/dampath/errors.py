@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 import numbers
+import operator
 
 import numpy as np
 
@@ -155,6 +156,59 @@ def as_positive(
     if not low <= number <= high:
         raise InputError(f"{name} must be between {low:g} and {high:g} {unit}, got {short(value)}")
     return number
+
+
+#: The largest twist component (m/s, rad/s) and the range of tick periods (s) a tick accepts.
+MAX_TWIST = 1000.0
+MIN_PERIOD, MAX_PERIOD = 1e-6, 1.0
+
+
+def as_twist(value: object) -> np.ndarray:
+    """A tick's desired twist ``xdot_d`` (6,) [m/s; rad/s], each component at most
+    ``MAX_TWIST`` (:func:`as_vector`), or InputError."""
+    return as_vector("xdot_d", value, 6, MAX_TWIST)
+
+
+def as_period(value: object) -> float:
+    """A tick's period ``dt`` (s) in [``MIN_PERIOD``, ``MAX_PERIOD``] (:func:`as_positive`),
+    or InputError."""
+    return as_positive("dt", value, "seconds", MAX_PERIOD, MIN_PERIOD)
+
+
+#: The longest a call to the service may be given to wait (s).
+MAX_WAIT = 3600.0
+
+
+def as_wait(name: str, value: object) -> float:
+    """A wait (s): a real number in (0, ``MAX_WAIT``] (:func:`as_positive`), or
+    InputError."""
+    return as_positive(name, value, "seconds", MAX_WAIT)
+
+
+def row_id(value: object, what: str = "row") -> int:
+    """``value`` as a row id: a Python or numpy integer, not a bool (True is no row id,
+    even if Python counts it as 1), else InputError naming ``what``. Whether it is a row
+    is the solver's to say (``IKSolver.row_name``)."""
+    try:
+        if isinstance(value, bool | np.bool_):
+            raise TypeError
+        return operator.index(value)  # type: ignore[arg-type]
+    except TypeError:
+        raise InputError(f"{what}: integer row ids only, got {short(value)}") from None
+
+
+def row_ids(value: object, what: str = "working_set", most: int | None = None) -> list[int]:
+    """``value`` as a list of row ids (:func:`row_id`; read once, so an iterator is taken;
+    at most ``most`` of them), else InputError naming ``what``."""
+    try:
+        if isinstance(value, str | bytes | dict):
+            raise TypeError  # iterable, but no list of ids
+        given = list(value)  # type: ignore[call-overload]
+    except TypeError:
+        raise InputError(f"{what} must be a list of row ids, got {short(value)}") from None
+    if most is not None and len(given) > most:
+        raise InputError(f"{what} holds {len(given)} row ids; at most {most}")
+    return [row_id(i, what) for i in given]
 
 
 #: The bounds a pose is held to: translation (m), and R R^T = I entry by entry.

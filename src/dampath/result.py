@@ -4,12 +4,14 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass, field
-from typing import TypeVar
+from typing import TYPE_CHECKING, TypeVar
 
 import numpy as np
 
 from dampath import kernels
-from dampath.problem import TickProblem
+
+if TYPE_CHECKING:  # a result names its problem; a client has results, not problems
+    from dampath.problem import TickProblem
 
 R = TypeVar("R", bound="StepResult")
 

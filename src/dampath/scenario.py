@@ -366,13 +366,11 @@ def optimal_start(scenario: Scenario, qp: VelocityIK, ws: WorkingSetIK) -> Start
             settled, used = True, tick + 1
             break
     error = pose_error(qp.fk(q), target)
-    task = qp.config.task
-    if np.linalg.norm(error[:3]) > task.max_position_error or (
-        np.linalg.norm(error[3:]) > task.max_orientation_error
-    ):
+    position, orientation = np.linalg.norm(error[:3]), np.linalg.norm(error[3:])
+    if qp.task.beyond(position, orientation):
         raise ScenarioError(
-            f"start pose not reached from start.seed: error {np.linalg.norm(error[:3]):.4f} "
-            f"m, {np.linalg.norm(error[3:]):.4f} rad after START's {used} steps"
+            f"start pose not reached from start.seed: error {position:.4f} m, "
+            f"{orientation:.4f} rad after START's {used} steps"
         )
     problem = qp.build(q, np.zeros(6), scenario.dt, target)
     solved = qp.solve(problem)

@@ -37,7 +37,7 @@ import zmq
 
 import dampath
 from dampath import errors, protocol
-from dampath.errors import DampathError, ServiceError
+from dampath.errors import DampathError, InputError, ServiceError
 from dampath.protocol import ProtocolError, array, from_array, number
 from dampath.realtime import gc_paused
 from dampath.scenario import Scenario, make_solver
@@ -420,12 +420,10 @@ def _reset(server: Server, solver: IKSolver, params: dict) -> dict:
     ids = params.get("working_set", [])
     if isinstance(ids, dict):
         ids = from_array("working_set", ids, (-1,), "<i8").tolist()
-    if not isinstance(ids, list) or not all(type(i) is int for i in ids) or len(ids) > MAX_IDS:
-        raise ProtocolError(
-            "bad_field",
-            f"field 'working_set' must be a list of at most {MAX_IDS} row ids (ints), "
-            f"got {errors.short(ids)}",
-        )
+    try:
+        ids = errors.row_ids(ids, "field 'working_set'", MAX_IDS)
+    except InputError as exc:
+        raise ProtocolError("bad_field", str(exc)) from None
     solver.reset(ids)  # InputError, the session unchanged, for an id that is no row
     return {"working_set": sorted(set(ids))}
 

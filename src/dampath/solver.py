@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import abc
 import functools
-import operator
 import threading
 import time
 from collections.abc import Callable, Iterable, Sequence
@@ -40,9 +39,10 @@ from dampath.errors import (
     InputError,
     NumericalError,
     as_array,
-    as_positive,
-    as_vector,
-    short,
+    as_period,
+    as_twist,
+    row_id,
+    row_ids,
 )
 from dampath.limits import DistanceLimits, JointLimits, Limit, Rows, VelocityLimits
 from dampath.objective import Checked, Objective, paper_objectives, total, weight_matrix
@@ -53,9 +53,6 @@ from dampath.scene import Scene
 from dampath.state import TickState
 from dampath.task import PoseTask, check_target
 
-#: The largest twist component (m/s, rad/s) and the range of tick periods (s) a tick accepts.
-MAX_TWIST = 1000.0
-MIN_PERIOD, MAX_PERIOD = 1e-6, 1.0
 #: How far past a joint limit (rad or m) q may be and still count as inside: the rounding
 #: of a tick's integration. Beyond it a tick is ``recovering``.
 LIMIT_SLACK = 1e-6
@@ -160,13 +157,7 @@ class IKSolver(abc.ABC):
         warm start (DAQP's first working set). A run starts with it, so that its ticks do
         not depend on what the solver did before. Every id must be one of this solver's
         rows (:meth:`row_name`), else InputError and nothing changes."""
-        try:
-            given = list(working_set)  # read once: an iterator is used up by reading
-        except TypeError:
-            raise InputError(
-                f"working_set must be a list of row ids, got {short(working_set)}"
-            ) from None
-        ids = frozenset(row_id(i, "working_set") for i in given)
+        ids = frozenset(row_ids(working_set))
         for i in sorted(ids):
             self._name(i, "working_set")  # InputError for an id that is no row
         self._reset(ids)
@@ -278,8 +269,8 @@ class IKSolver(abc.ABC):
         return self._build(q, xdot_d, dt, target)
 
     def _build(self, q: object, xdot_d: object, dt: object, target: object) -> TickProblem:
-        xdot_d = as_vector("xdot_d", xdot_d, 6, MAX_TWIST)
-        dt = as_positive("dt", dt, "seconds", MAX_PERIOD, MIN_PERIOD)
+        xdot_d = as_twist(xdot_d)
+        dt = as_period(dt)
         target = None if target is None else check_target(target)
         q = self.check_q(q)
         recovering = not kernels.inside(q, *self._inside)
@@ -392,17 +383,6 @@ class IKSolver(abc.ABC):
         if self._probe is None:
             self._probe = TickState(self.robot)
         return self._probe.update(self.check_q(q))
-
-
-def row_id(value: object, what: str = "row") -> int:
-    """``value`` as a row id: a Python or numpy integer, not a bool (True is no row id,
-    even if Python counts it as 1), else InputError naming ``what``."""
-    try:
-        if isinstance(value, bool | np.bool_):
-            raise TypeError
-        return operator.index(value)  # type: ignore[arg-type]
-    except TypeError:
-        raise InputError(f"{what}: integer row ids only, got {short(value)}") from None
 
 
 def check_rows(limit: Limit, rows: Rows, n: int) -> Rows:

@@ -47,6 +47,11 @@ class PoseTask:
         self.gain = gain
         self.max_position, self.max_orientation = max_position, max_orientation
 
+    def beyond(self, position: float, orientation: float) -> bool:
+        """Whether a pose error of norms ``position`` (m) and ``orientation`` (rad) is
+        farther than the task takes a target."""
+        return position > self.max_position or orientation > self.max_orientation
+
     def rows(
         self, state: TickState, xdot_d: np.ndarray, target: np.ndarray | None
     ) -> tuple[np.ndarray, np.ndarray]:
@@ -56,7 +61,7 @@ class PoseTask:
         jac, b, position, orientation = kernels.pose_task(
             state.poses, joint, placement, state.J, state.support, xdot_d, self.gain, target
         )
-        if position > self.max_position or orientation > self.max_orientation:
+        if self.beyond(position, orientation):
             raise InputError(
                 f"target is {position:.3g} m and {orientation:.3g} rad from the tool at q, "
                 f"beyond task.max_position_error {self.max_position:g} m or "

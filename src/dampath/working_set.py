@@ -39,11 +39,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from dampath import kernels
-from dampath.errors import InputError
+from dampath.errors import InputError, row_ids
 from dampath.objective import total
 from dampath.problem import TickProblem
 from dampath.result import StepResult, StepStatus, result_of
-from dampath.solver import IKSolver, exclusive, row_id
+from dampath.solver import IKSolver, exclusive
 
 #: J_ew counts as rank deficient below this ratio of its singular values (M^-1/2 metric).
 MIN_SINGULAR = 1e-6
@@ -240,7 +240,7 @@ class WorkingSetIK(IKSolver):
         """Smallest eigenvalue of the reduced Hessian of condition (10) at ``q`` for the task
         and the working rows ``working_set`` (ids): > 0 at a strict minimum of H on the
         constraint manifold. See :func:`reduced_hessian_min_eigenvalue`."""
-        ids = [row_id(i, "working_set") for i in list(working_set)]
+        ids = row_ids(working_set)
 
         def constraints(x: np.ndarray) -> np.ndarray:
             problem = self._build(x, np.zeros(6), 1.0, None)
