@@ -6,10 +6,13 @@ The first call of a client connects and opens its session (the server builds its
 about 0.1 s), waiting at most ``connect_timeout``; every call after that waits at most
 ``timeout``: a server that is down, or that does not answer, is a
 :class:`~dampath.errors.ServiceError`, never a hang. Arguments are checked here, before
-anything is sent, as the in-process call checks them. A late reply to a call that timed
-out is recognised by its id and dropped; after a timeout the client connects afresh, with
-the same routing id, so that its session is found again and nothing it sent before reaches
-the server later.
+anything is sent, by the in-process call's own checks (shapes, real finite numbers, the
+twist's and the period's bounds, rigid targets, integer row ids); what needs the robot (a
+q inside its joint limits or recovery band, a target within the task's reach, an id that
+is a row) the server checks, and its error is raised here as the library's. A late reply
+to a call that timed out is recognised by its id and dropped; after a timeout the client
+connects afresh, with the same routing id, so that its session is found again and nothing
+it sent before reaches the server later.
 """
 
 from __future__ import annotations

@@ -130,9 +130,11 @@ class JointLimits:
     """Eq. (16) for every joint: local ids ``2i-2`` (lower) and ``2i-1`` (upper) for joint
     number i (the solver's ids 2i-1 and 2i), names ``joint4/min`` and ``joint4/max``.
 
-    A joint past a limit (R_i > 0) is asked back at ``recovery_speed`` times its velocity
-    limit (``velocity`` (n,), default the robot's), not at gamma R_i / dt: the row's h is
-    never below ``-recovery_speed * v`` (the recovery of ``docs/qp.md``)."""
+    A joint past a limit (R_i > 0) must move back at least at min(gamma R_i / dt,
+    ``recovery_speed`` v), v its velocity limit (``velocity`` (n,), default the robot's):
+    the row's h is max(-gamma R_i / dt, -``recovery_speed`` v), never below the floor, since
+    gamma R_i / dt alone could ask for more than v (the recovery of ``docs/qp.md``). It may
+    move back faster, up to v (the velocity rows)."""
 
     def __init__(
         self,
