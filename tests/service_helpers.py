@@ -61,7 +61,7 @@ def serve_process(config: Path, address: str, *extra: str) -> subprocess.Popen:
 
 def request(method: str, params: dict | None = None, ident: int = 7, **override) -> bytes:
     """A request's bytes; ``override`` replaces any of its keys."""
-    message = {"v": 2, "id": ident, "method": method, "params": params or {}} | override
+    message = {"v": wire.VERSION, "id": ident, "method": method, "params": params or {}} | override
     return msgpack.packb(message, use_bin_type=True)
 
 

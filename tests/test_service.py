@@ -51,29 +51,35 @@ def address(tmp_path) -> str:
 # -- the wire format ---------------------------------------------------------------------------
 
 
-def test_arrays_round_trip_as_little_endian_bytes_with_their_shape():
+def test_arrays_are_the_little_endian_bytes_of_their_elements():
+    """The bytes numpy gives for ``<f8`` / ``<i8`` in C order, whatever the array's own
+    layout or byte order; read back as the field's dtype and shape."""
     values = np.arange(16.0).reshape(4, 4) / 3
-    packed = wire.array(values)
-    assert packed["dtype"] == "<f8" and packed["shape"] == [4, 4]
-    assert packed["data"] == values.astype("<f8").tobytes()
-    assert np.array_equal(wire.from_array("target", packed, (4, 4)), values)
-    ids = wire.array(np.array([3, 17]))
-    assert ids["dtype"] == "<i8" and wire.from_array("ids", ids, (-1,), "<i8").tolist() == [3, 17]
+    for given in (values, np.asfortranarray(values), values.astype(">f8"), values[:, :].T.T):
+        assert wire.array(given) == values.astype("<f8").tobytes()
+    assert np.array_equal(wire.from_array("target", wire.array(values), (4, 4)), values)
+    ids = wire.array(np.array([3, 17], dtype=np.int32))
+    assert ids == np.array([3, 17], "<i8").tobytes()
+    assert wire.from_array("ids", ids, (-1,), "i8").tolist() == [3, 17]
+    view = wire.from_array("q", wire.array(np.ones(2)), (2,), copy=False)
+    assert not view.flags.writeable and np.array_equal(view, np.ones(2))
 
 
 @pytest.mark.parametrize(
-    ("value", "message"),
+    ("value", "shape", "message"),
     [
-        ([1.0, 2.0], "must be an array map"),
-        ({"dtype": "<f4", "shape": [2], "data": b"\0" * 8}, "dtype must be '<f8'"),
-        ({"dtype": "<f8", "shape": [3], "data": b"\0" * 24}, r"shape must be \[2\]"),
-        ({"dtype": "<f8", "shape": [2], "data": b"\0" * 15}, "data must be 16 bytes"),
-        ({"dtype": "<f8", "shape": ["2"], "data": b"\0" * 16}, "shape must be"),
+        ([1.0, 2.0], (2,), "must be bin"),
+        ({"dtype": "<f8", "shape": [2], "data": b"\0" * 16}, (2,), "must be bin"),
+        (b"\0" * 24, (2,), r"must be 16 bytes \(an array \(2\) f8\), got 24"),
+        (b"\0" * 15, (2,), "must be 16 bytes"),
+        (b"\0" * 8, (4, 4), r"must be 128 bytes \(an array \(4, 4\) f8\)"),
+        (b"\0" * 12, (-1,), "a multiple of 8 bytes"),
+        (b"\0" * (wire.LARGEST + 8), (-1,), "at most 4096 elements"),
     ],
 )
-def test_a_bad_array_names_its_field(value, message):
+def test_a_bad_array_names_its_field(value, shape, message):
     with pytest.raises(wire.ProtocolError, match=message) as caught:
-        wire.from_array("q", value, (2,))
+        wire.from_array("q", value, shape)
     assert caught.value.code == "bad_field" and "'q'" in str(caught.value)
 
 
@@ -94,18 +100,19 @@ def bare(nozzle, tmp_path_factory):
     ("payload", "code", "message"),
     [
         (b"\xc1", "malformed", "not msgpack"),
-        (msgpack.packb({"v": 2, "id": 1, "method": "step"})[:-3], "malformed", "truncated"),
+        (msgpack.packb({"v": 3, "id": 1, "method": "step"})[:-3], "malformed", "truncated"),
         (b"hello", "malformed", "not one msgpack object"),
         (msgpack.packb([1, 2]), "malformed", "a request is a map"),
         (request("info", v=1), "version", "protocol version 1"),
         (request("info", v=True), "version", "protocol version True"),
-        (request("info", v=2.0), "version", "protocol version 2.0"),
-        (request("info", v="2"), "version", "protocol version '2'"),
+        (request("info", v=2), "version", "protocol version 2"),
+        (request("info", v=3.0), "version", "protocol version 3.0"),
+        (request("info", v="3"), "version", "protocol version '3'"),
         (request("info", v=None), "version", "protocol version None"),
         (request("info", ident=-1), "bad_field", "'id'"),
         (request("jump"), "unknown_method", "unknown method 'jump'"),
         (request("step"), "bad_field", "field 'q' is missing"),
-        (msgpack.packb({"v": 2, "id": 1, "method": "step", "params": [1]}), "bad_field", "map"),
+        (msgpack.packb({"v": 3, "id": 1, "method": "step", "params": [1]}), "bad_field", "map"),
         (b"\x00" * (wire.MAX_REQUEST + 1), "too_large", "at most 1048576"),
     ],
 )
@@ -122,14 +129,14 @@ def test_a_malformed_request_gets_an_error_naming_it_and_the_server_goes_on(
 @pytest.mark.parametrize(
     ("field", "value", "code", "message"),
     [
-        ("q", None, "bad_field", "must be an array map"),
-        ("q", wire.array(np.zeros(7)), "bad_field", "shape must be [8]"),
+        ("q", None, "bad_field", "must be bin"),
+        ("q", wire.array(np.zeros(7)), "bad_field", "must be 64 bytes"),
         ("q", wire.array(np.full(8, np.nan)), "tick_error", "must be finite"),
         ("dt", "fast", "bad_field", "'dt' must be a finite number"),
         ("dt", math.nan, "bad_field", "'dt' must be a finite number"),
         ("dt", -1.0, "tick_error", "dt"),
         ("xdot_d", wire.array(np.full(6, 1e9)), "tick_error", "at most 1000"),
-        ("target", wire.array(np.eye(3)), "bad_field", "shape must be [4, 4]"),
+        ("target", wire.array(np.eye(3)), "bad_field", "must be 128 bytes"),
         ("speed", 1.0, "bad_field", "unknown step fields"),
     ],
 )
@@ -167,8 +174,9 @@ def test_a_tick_that_raises_becomes_an_error_reply(bare, nozzle, monkeypatch, ca
         [[1]],
         "x",
         None,
-        {"dtype": "<i8", "shape": [2], "data": np.array([1, 10**6], "<i8").tobytes()},
-        {"dtype": "<f8", "shape": [1], "data": b"\0" * 8},
+        np.array([1, 10**6], "<i8").tobytes(),
+        b"\0" * 12,
+        {"dtype": "<i8", "shape": [1], "data": b"\0" * 8},
         list(range(1, 5000)),
     ],
 )
@@ -364,7 +372,8 @@ def test_client_step_equals_the_in_process_step_bit_for_bit(nozzle, address):
     q = np.array(nozzle.config.start.seed)
     with serving(nozzle, address), Client(address, timeout=5) as client:
         info = client.server
-        assert info["method"] == "qp" and info["backend"] == "daqp" and info["protocol"] == 2
+        assert info["method"] == "qp" and info["backend"] == "daqp"
+        assert info["protocol"] == wire.VERSION == 3
         assert info["robot"]["joints"] == list(local.robot.joint_names)
         assert np.array_equal(info["limits"]["lower"], local.robot.limits.lower)
         assert info["rows"][:2] == ["joint1/min", "joint1/max"] and info["first_distance_id"] == 33
@@ -637,7 +646,7 @@ def test_req_and_single_frame_dealer_clients_are_answered_in_their_envelope(nozz
         bare.send(request("info", ident=12))  # no empty frame: the reply comes alone
         assert bare.poll(5000)
         frames = bare.recv_multipart()
-        assert len(frames) == 1 and msgpack.unpackb(frames[0])["result"]["protocol"] == 2
+        assert len(frames) == 1 and msgpack.unpackb(frames[0])["result"]["protocol"] == wire.VERSION
         bare.send_multipart([b"", b"extra", request("info", ident=13)])
         assert bare.poll(5000)
         reply = msgpack.unpackb(bare.recv_multipart()[-1])

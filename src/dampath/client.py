@@ -119,6 +119,7 @@ class Client:
         self._info: dict[str, Any] | None = None
         self._n = 0  # the robot's joints, once the server said
         self._answered = False  # whether the server ever answered (then: per-call waits)
+        self._waits: tuple[zmq.Socket, int] | None = None  # the socket's receive timeout (ms)
         self._socket = self._connect()
 
     def _connect(self) -> zmq.Socket:
@@ -194,7 +195,10 @@ class Client:
         else:
             left = deadline - time.monotonic()
             if left > 0:  # a blocking receive: the fastest wake-up (a poll first costs ~20 us)
-                sock.setsockopt(zmq.RCVTIMEO, max(1, math.ceil(left * 1000)))
+                wait = max(1, math.ceil(left * 1000))
+                if self._waits != (sock, wait):  # mostly the same wait: set once
+                    sock.setsockopt(zmq.RCVTIMEO, wait)
+                    self._waits = (sock, wait)
                 try:
                     return sock.recv_multipart()
                 except zmq.Again:
@@ -255,7 +259,7 @@ class Client:
         try:
             return RemoteResult(
                 from_array("qdot", r["qdot"], ANY),
-                from_array("active", r["active"], ANY, "<i8"),
+                from_array("active", r["active"], ANY, "i8"),
                 tuple(r["active_names"]),
                 from_array("multipliers", r["multipliers"], ANY),
                 STATUSES[r["status"]],
@@ -264,7 +268,7 @@ class Client:
                 from_array("duals", r["duals"], ANY),
                 from_array("task_duals", r["task_duals"], ANY),
                 dict(r["timings"]),
-                from_array("row_ids", r["row_ids"], ANY, "<i8"),
+                from_array("row_ids", r["row_ids"], ANY, "i8"),
             )
         except (KeyError, TypeError, ValueError, protocol.ProtocolError) as exc:
             raise ServiceError(
@@ -285,7 +289,7 @@ class Client:
             per_part=per_part,
             names=tuple(self.server["distance_pairs"]),
             distance=from_array("distance", r["distance"], (-1,)),
-            exact=from_array("exact", r["exact"], (-1,), "<i8").astype(bool),
+            exact=from_array("exact", r["exact"], (-1,), "i8").astype(bool),
         )
 
     def fk(self, q: object) -> np.ndarray:

@@ -1,12 +1,13 @@
-"""The IK service's wire format (docs/service.md): msgpack maps, arrays as little-endian
-bytes with their shapes. No pickle, ever. Transport-free: :mod:`dampath.service` and
+"""The IK service's wire format (docs/service.md): msgpack maps, arrays as the bytes of
+their elements. No pickle, ever. Transport-free: :mod:`dampath.service` and
 :mod:`dampath.client` move these bytes over ZeroMQ; both find the default address here.
 
-A request is ``{"v": 2, "id": <uint>, "method": <str>, "params": <map>}``; its reply is
-``{"v": 2, "id": <the request's>, "ok": true, "result": <map>}`` or
-``{"v": 2, "id": <the request's, or nil>, "ok": false, "error": {"code", "type",
-"message"}}``. An array is ``{"dtype": "<f8" | "<i8", "shape": [d0, ...], "data": <bytes>}``
-(C order).
+A request is ``{"v": 3, "id": <uint>, "method": <str>, "params": <map>}``; its reply is
+``{"v": 3, "id": <the request's>, "ok": true, "result": <map>}`` or
+``{"v": 3, "id": <the request's, or nil>, "ok": false, "error": {"code", "type",
+"message"}}``. An array is a bin of its elements, little-endian, 8 bytes each, in C order;
+its dtype (float64 unless the field is int64) and its shape are the field's, as
+docs/service.md gives them, so a message carries no dtype or shape of its own.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from __future__ import annotations
 import math
 import os
 import stat
+import sys
 import tempfile
 from pathlib import Path
 from typing import Any
@@ -23,18 +25,23 @@ import numpy as np
 
 from dampath.errors import DampathError, ServiceError
 
-#: The protocol's version, ``v`` of every message: the int 2 (1 had other reply fields).
-VERSION = 2
+#: The protocol's version, ``v`` of every message: the int 3 (2 sent arrays as maps of
+#: dtype, shape and data; 1 had other reply fields).
+VERSION = 3
 #: Bytes: a larger request gets the error ``too_large`` and is not read.
 MAX_REQUEST = 1 << 20
 #: The requests a server answers; those of ``SESSION_METHODS`` need an ``open`` session.
 METHODS = ("info", "open", "step", "reset", "distances", "fk")
 SESSION_METHODS = frozenset({"step", "reset", "distances"})
 F8, I8 = np.dtype("<f8"), np.dtype("<i8")
-DTYPES = {"<f8": F8, "<i8": I8}
+#: The dtypes of arrays on the wire, by the names the docs give them.
+DTYPES = {"f8": F8, "i8": I8}
 #: The largest array a request may hold (elements), and its bytes.
 MAX_ELEMENTS = 4096
 LARGEST = 8 * MAX_ELEMENTS
+#: Whether numpy's native float64 and int64 are the wire's (little-endian): then an array's
+#: bytes are sent as they are.
+NATIVE = sys.byteorder == "little"
 
 
 class ProtocolError(DampathError):
@@ -46,70 +53,46 @@ class ProtocolError(DampathError):
         self.ident: int | None = None  # the request's id, when it could be read
 
 
-def array(values: np.ndarray) -> dict[str, Any]:
-    """An array (float or integer) as its wire map."""
-    if type(values) is np.ndarray and values.flags.c_contiguous:  # a tick's arrays
-        if values.dtype == F8:
-            return {"dtype": "<f8", "shape": list(values.shape), "data": values.tobytes()}
-        if values.dtype == I8:
-            return {"dtype": "<i8", "shape": list(values.shape), "data": values.tobytes()}
-    values = np.ascontiguousarray(values)
-    dtype = "<i8" if values.dtype.kind in "iub" else "<f8"
-    data = values.astype(DTYPES[dtype], copy=False).tobytes()
-    return {"dtype": dtype, "shape": list(values.shape), "data": data}
+def array(values: np.ndarray) -> bytes:
+    """An array (float or integer: sent as f8 or i8) as its wire bytes."""
+    plain = NATIVE and type(values) is np.ndarray and values.flags.c_contiguous  # a tick's
+    if plain and (values.dtype == F8 or values.dtype == I8):
+        return values.tobytes()
+    values = np.asarray(values)
+    dtype = I8 if values.dtype.kind in "iub" else F8
+    return np.ascontiguousarray(values, dtype=dtype).tobytes()
 
 
 def from_array(
-    field: str, value: object, shape: tuple[int, ...], dtype: str = "<f8", copy: bool = True
+    field: str, value: object, shape: tuple[int, ...], dtype: str = "f8", copy: bool = True
 ) -> np.ndarray:
-    """The array of the wire map ``value`` for ``field``, which must have ``shape`` and
-    ``dtype`` (-1 in a 1-d ``shape``: any length; at most ``MAX_ELEMENTS`` elements): a
-    copy, or with ``copy=False`` a read-only view of the message's bytes."""
-    try:  # the hot path of every tick: as few Python steps as a check allows
-        got, data = value["shape"], value["data"]  # type: ignore[index]
-        if (
-            type(data) is bytes
-            and type(got) is list
-            and value["dtype"] == dtype  # type: ignore[index]
-            and len(value) == 3  # type: ignore[arg-type]
-            and len(got) == len(shape)
-        ):
-            if len(shape) == 1:
-                dim, want = got[0], shape[0]
-                if type(dim) is int and want in (dim, -1) and 8 * dim == len(data) <= LARGEST:
-                    values = np.frombuffer(data, DTYPES[dtype])
-                    return values.copy() if copy else values
-            elif (
-                all(type(d) is int for d in got)
-                and got == list(shape)
-                and len(data) == 8 * math.prod(shape)
-            ):
-                values = np.frombuffer(data, DTYPES[dtype]).reshape(shape)
+    """The array of ``field`` from its wire bytes ``value``: ``shape`` and ``dtype`` are
+    the field's (-1 in a 1-d ``shape``: any length, at most ``MAX_ELEMENTS``); a copy, or
+    with ``copy=False`` a read-only view of the message's bytes."""
+    if type(value) is bytes:  # the hot path of every tick: one test, then numpy
+        size = len(value)
+        if len(shape) == 1:
+            if (shape[0] == -1 and size % 8 == 0 and size <= LARGEST) or size == 8 * shape[0]:
+                values = np.frombuffer(value, DTYPES[dtype])
                 return values.copy() if copy else values
-    except (TypeError, KeyError, IndexError):
-        pass
+        elif size == 8 * math.prod(shape):
+            values = np.frombuffer(value, DTYPES[dtype]).reshape(shape)
+            return values.copy() if copy else values
     raise _array_error(field, value, shape, dtype)
 
 
 def _array_error(field: str, value: object, shape: tuple[int, ...], dtype: str) -> ProtocolError:
-    """What is wrong with an array map that :func:`from_array` refused."""
-    if not isinstance(value, dict) or set(value) != {"dtype", "shape", "data"}:
-        text = "must be an array map {dtype, shape, data}"
-    elif value["dtype"] != dtype:
-        text = f"dtype must be {dtype!r}, got {value['dtype']!r}"
-    elif not (
-        isinstance(value["shape"], list)
-        and len(value["shape"]) == len(shape)
-        and all(type(d) is int and 0 <= d <= MAX_ELEMENTS for d in value["shape"])
-        and all(w in (-1, d) for w, d in zip(shape, value["shape"], strict=True))
-    ):
-        want = "[" + ", ".join("n" if w == -1 else str(w) for w in shape) + "]"
-        text = f"shape must be {want}, got {value['shape']!r}"
+    """What is wrong with the wire bytes that :func:`from_array` refused."""
+    want = "(" + ", ".join("n" if w == -1 else str(w) for w in shape) + ")"
+    if not isinstance(value, bytes):
+        text = f"must be bin (the bytes of an array {want} {dtype}), got {type(value).__name__}"
+    elif shape == (-1,) and len(value) > LARGEST:
+        text = f"at most {MAX_ELEMENTS} elements ({LARGEST} bytes), got {len(value)} bytes"
+    elif shape == (-1,):
+        text = f"must be a multiple of 8 bytes (an array (n,) {dtype}), got {len(value)} bytes"
     else:
-        size = math.prod(value["shape"])
-        text = f"data must be {8 * size} bytes for shape {value['shape']}"
-        if size > MAX_ELEMENTS:
-            text = f"at most {MAX_ELEMENTS} elements, got {size}"
+        size = 8 * math.prod(shape)
+        text = f"must be {size} bytes (an array {want} {dtype}), got {len(value)} bytes"
     return ProtocolError("bad_field", f"field {field!r}: {text}")
 
 

@@ -418,8 +418,8 @@ def _step(server: Server, solver: IKSolver, params: dict) -> dict:
 
 def _reset(server: Server, solver: IKSolver, params: dict) -> dict:
     ids = params.get("working_set", [])
-    if isinstance(ids, dict):
-        ids = from_array("working_set", ids, (-1,), "<i8").tolist()
+    if isinstance(ids, bytes):  # an i8 array
+        ids = from_array("working_set", ids, (-1,), "i8").tolist()
     try:
         ids = errors.row_ids(ids, "field 'working_set'", MAX_IDS)
     except InputError as exc:
