@@ -128,9 +128,9 @@ def simulate(args: argparse.Namespace) -> tuple[str, int]:
     pictures = _pictures() if args.animate else None
     scenario = Scenario.from_yaml(args.config)
     methods = ["qp", "working-set"] if args.method == "both" else [args.method]
-    via = _service("client").Client(args.via, args.timeout) if args.via else None
+    remote = _remote(args, scenario, methods) if args.via else None
     with result_folder(Path(args.out), "simulate", args.force) as staging:
-        start, runs = run_scenario(scenario, methods, args.solver, _progress(args.quiet), via)
+        start, runs = run_scenario(scenario, methods, args.solver, _progress(args.quiet), remote)
         robot = scenario.robot
         verdicts = [judge(run, robot, scenario) for run in runs]
         summary = summarize(runs, verdicts, start, scenario)
@@ -218,6 +218,16 @@ def _figures():
             f"or pass --no-figures"
         ) from None
     return all_figures
+
+
+def _remote(args: argparse.Namespace, scenario: Scenario, methods: list[str]):
+    """``simulate --via``: the service at ``args.via``, checked to serve this scenario with
+    this method and backend (before anything runs), as a solver for the run's ticks."""
+    client = _service("client")
+    service = client.Client(args.via, args.timeout)
+    info = service.server
+    client.check_serves(info, scenario.digest(), scenario.source.name, methods, args.solver)
+    return lambda local: client.Remote(service, local)
 
 
 def _service(module: str):

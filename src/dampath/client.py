@@ -348,3 +348,22 @@ class Remote:
 
     def distances(self, q: object) -> DistanceReport | None:
         return self.local.distances(q)
+
+
+def check_serves(
+    info: dict[str, Any], digest: str, name: str, methods: list[str], backend: str | None
+) -> None:
+    """A service (its ``info``) drives a run only of its own method, backend and scenario
+    (``digest``: :meth:`dampath.scenario.Scenario.digest` of the scenario file ``name``),
+    else ScenarioError."""
+    where = f"the service ({info['scenario']}, {info['method']}, {info['backend'] or '-'})"
+    if len(methods) != 1 or methods[0] != info["method"]:
+        raise errors.ScenarioError(
+            f"{where} runs {info['method']} only; --method {' and '.join(methods)}"
+        )
+    if backend is not None and backend != info["backend"]:
+        raise errors.ScenarioError(f"{where} solves with {info['backend']}, not {backend}")
+    if info["scenario_digest"] != digest:
+        raise errors.ScenarioError(
+            f"{where} serves another robot, scene or IK settings than {name}"
+        )

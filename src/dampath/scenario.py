@@ -575,23 +575,22 @@ def run(
     methods: list[str],
     solver_name: str | None = None,
     progress: Callable[[str, int], AbstractContextManager[Any]] | None = None,
-    via: Any = None,
+    remote: Callable[[IKSolver], Any] | None = None,
 ) -> tuple[StartReport, list[Run]]:
     """START, then a run of each of ``methods``. With both, the QP's run is shadowed by the
     working-set method (tick-by-tick agreement), and the divergence of the two runs is put
     into that agreement. ``progress(method, ticks)`` gives a context whose ``update()`` is
-    called after every tick (a tqdm bar, say). ``via``: a :class:`dampath.Client`; the ticks
-    of the one method are then the service's (START and the checks stay here)."""
+    called after every tick (a tqdm bar, say). ``remote(local)``: the solver whose ticks the
+    one method's run takes instead of ``local``'s (a service's: the CLI's ``--via``), with
+    ``step``, ``reset``, ``distances``, ``robot``, ``method`` and ``solver``; START and the
+    checks stay here, with ``local``."""
     solvers = {m: make_solver(scenario, m, solver_name) for m in METHODS}
     start = optimal_start(scenario, solvers["qp"], solvers["working-set"])
     check_start(start, scenario)
-    if via is not None:
-        from dampath.client import Remote
-
-        check_service(via.server, scenario, methods, solver_name)
-        with (progress or no_progress)(methods[0], scenario.ticks) as bar:
-            remote = Remote(via, solvers[methods[0]])
-            return start, [simulate(scenario, remote, start, None, bar.update)]
+    if remote is not None:
+        (method,) = methods
+        with (progress or no_progress)(method, scenario.ticks) as bar:
+            return start, [simulate(scenario, remote(solvers[method]), start, None, bar.update)]
     both = set(methods) == set(METHODS)
     runs = []
     for method in methods:
@@ -603,21 +602,6 @@ def run(
         assert qp.agreement is not None
         qp.agreement.divergence = divergence(qp.q, ws.q)
     return start, runs
-
-
-def check_service(
-    info: dict[str, Any], scenario: Scenario, methods: list[str], solver_name: str | None
-) -> None:
-    """A service drives a run only of its own method, backend and scenario."""
-    where = f"the service ({info['scenario']}, {info['method']}, {info['backend'] or '-'})"
-    if len(methods) != 1 or methods[0] != info["method"]:
-        raise ScenarioError(f"{where} runs {info['method']} only; --method {' and '.join(methods)}")
-    if solver_name is not None and solver_name != info["backend"]:
-        raise ScenarioError(f"{where} solves with {info['backend']}, not {solver_name}")
-    if info["scenario_digest"] != scenario.digest():
-        raise ScenarioError(
-            f"{where} serves another robot, scene or IK settings than {scenario.source.name}"
-        )
 
 
 class _Silent:
