@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 from conftest import CONFIGS
-from dampath.report import judge, summarize, transitions, write
+from dampath.checks import judge
+from dampath.report import summarize, transitions, write
 from dampath.scenario import Run, Scenario, StartReport
 
 

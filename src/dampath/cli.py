@@ -18,6 +18,7 @@ import numpy as np
 import qpsolvers
 
 import dampath
+from dampath.checks import judge
 from dampath.distances import DistanceEngine
 from dampath.distances.engine import check_robot_in
 from dampath.errors import (
@@ -30,7 +31,7 @@ from dampath.errors import (
 )
 from dampath.job import Job, run_job
 from dampath.recording import check_fps
-from dampath.report import judge, summarize, summarize_job, write, write_job
+from dampath.report import summarize, summarize_job, write, write_job
 from dampath.results import result_folder
 from dampath.robots import Robot, UrdfRobot, load_robot, to_kaerot_notation, to_urdf
 from dampath.scenario import Scenario, check_held

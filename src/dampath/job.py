@@ -32,6 +32,7 @@ import coal
 import numpy as np
 import pydantic
 
+from dampath.checks import Verdict, judge
 from dampath.compare import divergence
 from dampath.config import (
     Angles3,
@@ -49,7 +50,6 @@ from dampath.distances.engine import check_robot_in
 from dampath.errors import ConfigError, ScenarioError
 from dampath.objective import Posture
 from dampath.planner import Planner
-from dampath.report import Verdict, judge
 from dampath.robots import Robot, UrdfRobot, load_robot
 from dampath.scenario import (
     MAX_TICKS,

@@ -1,78 +1,23 @@
-"""The report of a simulated run: the checks after every tick (:func:`judge`), the summary,
-and the result files trajectory.csv, trajectory.npz and summary.json (the figures are
-:mod:`dampath.plots`')."""
+"""The report of a simulated run or a job: the summary, and the result files
+trajectory.csv, trajectory.npz and summary.json (the checks after every tick are
+:mod:`dampath.checks`', the figures :mod:`dampath.plots`')."""
 
 from __future__ import annotations
 
 import csv
 import json
 import math
-from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from dampath.qp import ROW_TOLERANCE
+from dampath.checks import Verdict
 from dampath.robots.robot import Robot
 from dampath.scenario import Run, Scenario, StartReport
 
 if TYPE_CHECKING:
     from dampath.job import Job, StageRun
-
-#: A joint counts as past its limit beyond this (rad or m): the solvers' own precision, or
-#: one tick of a backend's row tolerance (``qp.ROW_TOLERANCE``) when that is larger.
-LIMIT_TOLERANCE = 1e-9
-
-
-@dataclass(frozen=True)
-class Verdict:
-    """What went wrong in a run, if anything: each list holds (tick, time s, what)."""
-
-    tracking: list[tuple[int, float, str]]
-    limits: list[tuple[int, float, str]]
-    collisions: list[tuple[int, float, str]]
-    unsolved: list[tuple[int, float, str]]
-
-    @property
-    def ok(self) -> bool:
-        return not (self.tracking or self.limits or self.collisions or self.unsolved)
-
-    def first_problem(self) -> str:
-        """One line naming the first failure, for the command line."""
-        for kind, items in (
-            ("collision", self.collisions),
-            ("joint-limit violation", self.limits),
-            ("unsolved tick", self.unsolved),
-            ("tracking error", self.tracking),
-        ):
-            if items:
-                tick, t, what = items[0]
-                return f"{kind} at tick {tick} (t = {t:.3f} s): {what} ({len(items)} ticks)"
-        return "no problem"
-
-
-def judge(run: Run, robot: Robot, scenario: Scenario) -> Verdict:
-    """Check every tick: limits and clearance at the new configuration (real geometry),
-    tool error against the path, the solver's status."""
-    tol = scenario.config.tolerances
-    margin = max(LIMIT_TOLERANCE, ROW_TOLERANCE.get(run.backend, 0.0) * scenario.dt)
-    lo, hi = robot.limits.lower - margin, robot.limits.upper + margin
-    tracking, limits, collisions, unsolved = [], [], [], []
-    for k, t in enumerate(run.times):
-        q = run.q[k + 1]
-        outside = np.flatnonzero((q < lo) | (q > hi))
-        if outside.size:
-            names = ", ".join(robot.joint_names[j] for j in outside)
-            limits.append((k, float(t), f"{names} past its limit"))
-        if run.clearance[k] < 0.0:
-            collisions.append((k, float(t), f"penetration {-run.clearance[k]:.4f} m"))
-        if run.position_error[k] > tol.position or run.orientation_error[k] > tol.orientation:
-            what = f"{run.position_error[k]:.2e} m, {run.orientation_error[k]:.2e} rad"
-            tracking.append((k, float(t), what))
-        if run.status[k] != "solved":
-            unsolved.append((k, float(t), run.status[k]))
-    return Verdict(tracking, limits, collisions, unsolved)
 
 
 def transitions(sets: list[tuple]) -> list[list]:
