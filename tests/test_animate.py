@@ -21,13 +21,14 @@ Image = pytest.importorskip("PIL.Image")
 import coal  # noqa: E402
 
 from conftest import scenario_copy  # noqa: E402
-from dampath.animate import JOINT_WARNING, PART_WARNING, Renderer  # noqa: E402
+from dampath.animate import Renderer  # noqa: E402
 from dampath.cli import main  # noqa: E402
 from dampath.errors import DampathError  # noqa: E402
 from dampath.meshes import part_meshes, refine, shape_mesh  # noqa: E402
 from dampath.recording import load_recording, warnings  # noqa: E402
 from dampath.results import MARKER, PICTURES, entry, read_marker, result_folder  # noqa: E402
 from dampath.scenario import Scenario  # noqa: E402
+from dampath.style import JOINT_WARNING, PART_WARNING  # noqa: E402
 
 FPS = 5.0
 

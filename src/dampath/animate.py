@@ -22,18 +22,8 @@ from dampath.meshes import body_poses, part_meshes, refine
 from dampath.recording import Recording, Track, check_fps, load_recording
 from dampath.results import PICTURES, result_folder
 from dampath.state import TickState
+from dampath.style import JOINT_WARNING, PART_COLOURS, PART_WARNING, PAYLOAD, ROBOT, caption
 
-#: Colours (RGB, 0..255): the scene's parts in turn, the robot, the payload, the warnings.
-PART_COLOURS = (
-    (165, 172, 182),
-    (120, 128, 140),
-    (150, 170, 195),
-    (185, 175, 150),
-    (140, 140, 175),
-    (160, 185, 165),
-)
-ROBOT, PAYLOAD = (240, 120, 20), (250, 215, 0)
-PART_WARNING, JOINT_WARNING = (220, 30, 30), (200, 40, 200)
 BACKGROUND = (250, 250, 250)
 LIGHT = np.array([0.3, -0.5, 0.8]) / np.linalg.norm([0.3, -0.5, 0.8])
 #: The opacity (0..255) of the parts a view draws translucent.
@@ -150,19 +140,6 @@ class Renderer:
         draw.rectangle((4, 4, 16 + width, 10 + 18 * len(lines)), fill=(255, 255, 255))
         for i, line in enumerate(lines):
             draw.text((10, 7 + 18 * i), line, fill=(20, 20, 20), font=self.font)
-
-
-def caption(track: Track, k: int) -> list[str]:
-    """The lines written on frame ``k``: method and time, working set, smallest clearance."""
-    rows = ", ".join(track.active[k]) or "empty"
-    clearance = f"{1e3 * track.clearance[k]:.1f} mm"
-    if track.clearance[k] >= track.detection:
-        clearance = f"over {1e3 * track.detection:.0f} mm (the detection distance)"
-    return [
-        f"{track.method}   t = {track.times[k]:5.2f} s",
-        f"working set: {rows}",
-        f"smallest clearance: {clearance}",
-    ]
 
 
 def facing(triangles: np.ndarray, eye: np.ndarray) -> np.ndarray:

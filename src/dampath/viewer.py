@@ -26,10 +26,10 @@ import numpy as np
 import umsgpack
 from meshcat.path import Path as MeshcatPath
 
-from dampath.animate import JOINT_WARNING, PART_COLOURS, PART_WARNING, PAYLOAD, ROBOT, caption
 from dampath.meshes import Mesh, body_poses, part_meshes
 from dampath.recording import Recording, Track
 from dampath.state import TickState
+from dampath.style import JOINT_WARNING, PART_COLOURS, PART_WARNING, PAYLOAD, ROBOT, caption
 
 #: The working set's robot: colour and opacity (drawn over the QP's).
 GHOST, GHOST_OPACITY = (60, 140, 230), 0.35
