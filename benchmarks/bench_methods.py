@@ -27,7 +27,7 @@ CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 
 def main(count: int = 800) -> None:
     robot = dampath.kaerot()
-    scene = dampath.Scene.from_yaml(CONFIGS / "channel_head.yaml")
+    scene = dampath.load_scene(CONFIGS / "channel_head.yaml")
     qp, ws = dampath.VelocityIK(robot, scene), dampath.WorkingSetIK(robot, scene)
     feasible, agree, worst, sizes = 0, 0, 0.0, {}
     qp_times, ws_times = [], []

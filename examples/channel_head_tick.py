@@ -17,7 +17,7 @@ import dampath
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 
 robot = dampath.kaerot()
-scene = dampath.Scene.from_yaml(CONFIGS / "channel_head.yaml")
+scene = dampath.load_scene(CONFIGS / "channel_head.yaml")
 ik = dampath.VelocityIK(robot, scene, dampath.IKConfig.from_yaml(CONFIGS / "ik.yaml"))
 
 q = scene.home(robot.n)

@@ -28,7 +28,7 @@ fingers = ["panda_finger_joint1", "panda_finger_joint2"]  # the gripper: locked 
 panda = dampath.Robot.from_urdf(
     urdf, tool_frame="panda_hand_tcp", package_dirs=[packages], locked_joints=fingers
 )
-scene = dampath.Scene.from_yaml(CONFIGS / "table_shelf.yaml")
+scene = dampath.load_scene(CONFIGS / "table_shelf.yaml")
 ik = dampath.VelocityIK(panda, scene)
 print(f"{panda.name}: {panda.n} joints; {len(ik.engine.names)} monitored pairs")
 

@@ -80,7 +80,7 @@ def rng() -> np.random.Generator:
 
 @pytest.fixture(scope="session")
 def scene() -> dampath.Scene:
-    return dampath.Scene.from_yaml(CONFIGS / "channel_head.yaml")
+    return dampath.load_scene(CONFIGS / "channel_head.yaml")
 
 
 @pytest.fixture(scope="session")
@@ -130,7 +130,7 @@ def manway_scene(tmp_path: Path, offset: float, home=None):
     from dampath.scenes.channel_head import bore_frame, bore_outer_end
 
     data = yaml.safe_load((CONFIGS / "channel_head.yaml").read_text())
-    config = dampath.Scene.from_yaml(CONFIGS / "channel_head.yaml").builder
+    config = dampath.load_scene(CONFIGS / "channel_head.yaml").builder
     frame = bore_frame(config.manway)
     rotation = frame @ np.diag([1.0, -1.0, -1.0])  # z inwards, right-handed
     position = frame[:, 2] * (bore_outer_end(config, config.manway) + offset)
@@ -143,7 +143,7 @@ def manway_scene(tmp_path: Path, offset: float, home=None):
     (tmp_path / "dam_segment.yaml").write_text((CONFIGS / "dam_segment.yaml").read_text())
     path = tmp_path / "manway_scene.yaml"
     path.write_text(yaml.safe_dump(data))
-    return dampath.Scene.from_yaml(path)
+    return dampath.load_scene(path)
 
 
 def write_scene(tmp_path: Path, mutate, name: str = "channel_head.yaml") -> Path:

@@ -7,12 +7,13 @@ import numpy as np
 import pytest
 
 from conftest import CONFIGS, exact_engine, probe_robot, write_scene
-from dampath import ConfigError, Scene
+from dampath import ConfigError
+from dampath.scenes import load_scene
 
 
 @pytest.fixture(scope="module")
 def table():
-    return Scene.from_yaml(CONFIGS / "table_shelf.yaml")
+    return load_scene(CONFIGS / "table_shelf.yaml")
 
 
 def box_distance(point, centre, size) -> float:
@@ -45,7 +46,7 @@ def test_rotated_box_distance(tmp_path):
     def turn(data):
         data["geometry"]["boxes"]["table"]["rpy"] = [0.0, 0.0, np.pi / 2]
 
-    scene = Scene.from_yaml(write_scene(tmp_path, turn, "table_shelf.yaml"))
+    scene = load_scene(write_scene(tmp_path, turn, "table_shelf.yaml"))
     point = np.array([0.70, 0.40, 0.50])  # above the turned top (now 1.0 m along x)
     engine = exact_engine(probe_robot(point, 0.02), scene)
     report = engine.compute(np.zeros(1))
@@ -69,7 +70,7 @@ def test_rotated_box_distance(tmp_path):
 )
 def test_bad_boxes_give_one_line(tmp_path, mutate, message):
     with pytest.raises(ConfigError, match=message):
-        Scene.from_yaml(write_scene(tmp_path, mutate, "table_shelf.yaml"))
+        load_scene(write_scene(tmp_path, mutate, "table_shelf.yaml"))
 
 
 def test_a_room_of_more_boxes_than_the_budget_is_refused_before_it_is_built(tmp_path):
@@ -83,6 +84,6 @@ def test_a_room_of_more_boxes_than_the_budget_is_refused_before_it_is_built(tmp_
 
     path = write_scene(tmp_path, crowd, "table_shelf.yaml")
     with pytest.raises(ConfigError, match="2001 convex solids, more than max_solids 2000"):
-        Scene.from_yaml(path)
+        load_scene(path)
     path.write_text(path.read_text() + "max_solids: 2001\n")
-    assert len(Scene.from_yaml(path).parts) == 2001
+    assert len(load_scene(path).parts) == 2001

@@ -11,7 +11,8 @@ import pytest
 import yaml
 
 from conftest import CONFIGS, contact_of, exact_engine, probe_robot, write_scene
-from dampath import ConfigError, Scene
+from dampath import ConfigError
+from dampath.scenes import load_scene
 from dampath.scenes.channel_head import direction
 
 
@@ -90,7 +91,7 @@ def assign(path: str, value):
 )
 def test_bad_scene_file_gives_one_clear_error(tmp_path, mutate, message):
     with pytest.raises(ConfigError, match=message) as error:
-        Scene.from_yaml(write_scene(tmp_path, mutate))
+        load_scene(write_scene(tmp_path, mutate))
     assert "\n" not in str(error.value)
 
 
@@ -230,7 +231,7 @@ def test_a_scene_beyond_its_solid_budget_is_refused_up_front_with_the_count(
     path = write_scene(tmp_path, mutate)
     start = time.perf_counter()
     with pytest.raises(ConfigError) as error:
-        Scene.from_yaml(path)
+        load_scene(path)
     message = str(error.value)
     assert f"the scene would have {count} convex solids, more than max_solids 2000" in message
     assert "raise max_solids in the scene file" in message and "\n" not in message
@@ -240,11 +241,11 @@ def test_a_scene_beyond_its_solid_budget_is_refused_up_front_with_the_count(
 def test_max_solids_raises_the_budget(tmp_path):
     path = write_scene(tmp_path, sized(1.65, 0.001))
     with pytest.raises(ConfigError, match="2146 convex solids, more than max_solids 2000"):
-        Scene.from_yaml(path)
+        load_scene(path)
     data = yaml.safe_load(path.read_text())
     data["max_solids"] = 2200
     path.write_text(yaml.safe_dump(data))
-    assert sum(len(part.solids) for part in Scene.from_yaml(path).parts) == 2146
+    assert sum(len(part.solids) for part in load_scene(path).parts) == 2146
 
 
 @pytest.mark.parametrize(
@@ -262,7 +263,7 @@ def test_the_count_before_building_is_the_count_built(tmp_path, larger, toleranc
     data["geometry"]["facet_tolerance"] = tolerance
     (tmp_path / "dam_segment.yaml").write_text((CONFIGS / "dam_segment.yaml").read_text())
     (tmp_path / "scene.yaml").write_text(yaml.safe_dump(data))
-    scene = Scene.from_yaml(tmp_path / "scene.yaml")
+    scene = load_scene(tmp_path / "scene.yaml")
     built = sum(len(part.solids) for part in scene.parts if part.name != "mount")
     assert scene.builder.solid_count() == built
 
@@ -271,7 +272,7 @@ def test_the_count_before_building_is_the_count_built(tmp_path, larger, toleranc
 def test_a_scene_at_its_budget_builds_its_distance_engine_in_reasonable_time(tmp_path, kaerot):
     """1965 solids (facet_tolerance 1.1 mm): accepted, and its engine built within a minute
     (12.5 s measured here)."""
-    scene = Scene.from_yaml(write_scene(tmp_path, sized(1.65, 0.0011)))
+    scene = load_scene(write_scene(tmp_path, sized(1.65, 0.0011)))
     assert sum(len(part.solids) for part in scene.parts) == 1965
     start = time.perf_counter()
     exact_engine(kaerot.placed(scene.base_pose), scene)

@@ -181,7 +181,7 @@ def test_monitored_pairs_do_not_depend_on_the_tiling(tmp_path, scene, kaerot, en
     def finer(data):
         data["geometry"]["facet_tolerance"] = 0.0015
 
-    fine_scene = dampath.Scene.from_yaml(write_scene(tmp_path, finer))
+    fine_scene = dampath.load_scene(write_scene(tmp_path, finer))
     fine = DistanceEngine(kaerot.placed(fine_scene.base_pose), fine_scene)
     assert len(fine.solids) > 1.5 * len(engine.solids)
     assert fine.names == engine.names

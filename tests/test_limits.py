@@ -141,7 +141,7 @@ def test_distance_row_ids_do_not_change_with_the_tiling(tmp_path, scene, kaerot,
     def finer(data):
         data["geometry"]["facet_tolerance"] = 0.0015
 
-    fine = dampath.Scene.from_yaml(write_scene(tmp_path, finer))
+    fine = dampath.load_scene(write_scene(tmp_path, finer))
     coarse_ik, fine_ik = VelocityIK(kaerot, scene), VelocityIK(kaerot, fine)
     compared = 0
     for _ in range(30):

@@ -29,7 +29,7 @@ def payload(name: str) -> dampath.Payload:
 
 @pytest.fixture(scope="module", params=PRESETS, ids=lambda p: p.stem)
 def preset(request) -> dampath.Scene:
-    return dampath.Scene.from_yaml(request.param)
+    return dampath.load_scene(request.param)
 
 
 def test_there_are_a_westinghouse_and_a_ce_preset():
@@ -62,7 +62,7 @@ def test_bore_walls_stand_off_the_sphere_by_at_most_the_facet_tolerance(path):
     """On the bowl's side, every face of a bore wall (its convex hull, as coal sees it)
     lies inside the true sphere by at most ``facet_tolerance``: sampled densely on every
     face, the same bound as the bowl's own panels."""
-    scene = dampath.Scene.from_yaml(path)
+    scene = dampath.load_scene(path)
     radius, tol = scene.builder.bowl.inner_radius, scene.builder.facet_tolerance
     grid = np.array([(i, j, 12 - i - j) for i in range(13) for j in range(13 - i)]) / 12.0
     for part in scene.parts:
@@ -160,7 +160,7 @@ def test_the_seated_dam_spans_the_bore_and_each_segment_fits_it():
     but a rim of at most 7 mm (a 5 mm seal gap and the polygons' chords of the circle) and
     the two 3 mm joints between them (|y| in (0.127, 0.13) m); none reaches past the bore;
     they do not overlap."""
-    scene = dampath.Scene.from_yaml(CONFIGS / "plants" / "westinghouse_51.yaml")
+    scene = dampath.load_scene(CONFIGS / "plants" / "westinghouse_51.yaml")
     r_bore = 0.5 * scene.builder.nozzle.bore_diameter
     outlines = seated_outlines()
     rng = np.random.default_rng(0)

@@ -74,7 +74,7 @@ BAD_FILES = {
 @pytest.mark.parametrize("kind", sorted(BAD_FILES))
 @pytest.mark.parametrize(
     "load",
-    [dampath.Scene.from_yaml, IKConfig.from_yaml, Scenario.from_yaml],
+    [dampath.load_scene, IKConfig.from_yaml, Scenario.from_yaml],
     ids=["scene", "ik", "scenario"],
 )
 def test_bad_files_give_one_short_line(tmp_path, kind, load):
@@ -90,7 +90,7 @@ def test_bad_files_give_one_short_line(tmp_path, kind, load):
 @pytest.mark.parametrize("path", [5, None, CONFIGS, CONFIGS / "missing.yaml"])
 def test_a_path_that_is_no_file(path):
     with pytest.raises(ConfigError) as error:
-        dampath.Scene.from_yaml(path)
+        dampath.load_scene(path)
     one_line(error.value)
 
 

@@ -13,7 +13,7 @@ from conftest import CONFIGS
 from dampath import ConfigError, Part, Scene
 from dampath.config import Model
 from dampath.scene import box, pose_from_xyz_rpy, prism
-from dampath.scenes import BUILDERS, register_builder
+from dampath.scenes import BUILDERS, load_scene, register_builder
 
 angles = st.floats(-3.0, 3.0)
 lengths = st.floats(0.01, 2.0)
@@ -107,7 +107,7 @@ def test_a_builder_registered_from_outside_loads_from_yaml(tmp_path):
             "builder: pillar\nrobot: {base_xyz: [1, 0, 0]}\n"
             "payload: {size: [0.1, 0.2, 0.3]}\ngeometry: {height: 2.5}\n"
         )
-        scene = Scene.from_yaml(path)
+        scene = load_scene(path)
         assert scene.part_names == ["pillar"] and isinstance(scene.builder, Pillar)
         assert scene.frame("pillar/top")[2, 3] == 2.5
         assert np.allclose(scene.base_pose[:3, 3], [1, 0, 0])
@@ -140,10 +140,10 @@ def test_bad_scene_files_give_one_line(tmp_path, text, message):
     path = tmp_path / "scene.yaml"
     path.write_text(text)
     with pytest.raises(ConfigError, match=message) as error:
-        Scene.from_yaml(path)
+        load_scene(path)
     assert "\n" not in str(error.value)
 
 
 def test_missing_scene_file():
     with pytest.raises(ConfigError, match="cannot read"):
-        Scene.from_yaml(CONFIGS / "no_such_scene.yaml")
+        load_scene(CONFIGS / "no_such_scene.yaml")

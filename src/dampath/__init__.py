@@ -53,6 +53,7 @@ EXPORTS = {
     "Payload": "dampath.scene",
     "Scene": "dampath.scene",
     "Solid": "dampath.scene",
+    "load_scene": "dampath.scenes",
     "IKSolver": "dampath.solver",
     "TickState": "dampath.state",
     "PoseTask": "dampath.task",
@@ -158,6 +159,7 @@ __all__ = [  # noqa: F822 -- Client is loaded on first use
     "__version__",
     "kaerot",
     "load_robot",
+    "load_scene",
     "pose_error",
     "to_urdf",
 ]

@@ -45,7 +45,7 @@ from dampath.result import StepResult
 from dampath.results import result_folder
 from dampath.robots.robot import Robot
 from dampath.scenario import Scenario, make_solver, optimal_start
-from dampath.scene import Scene
+from dampath.scenes import load_scene
 from dampath.solver import IKSolver
 
 #: One state: q (n,), the path's twist (6,) and pose (4x4) at that tick.
@@ -367,7 +367,7 @@ def scaling_joints(dofs: list[int], ticks: int) -> list[dict]:
     with tempfile.TemporaryDirectory() as folder:
         path = Path(folder) / "room.yaml"
         path.write_text(yaml.safe_dump(ROOM))
-        scene = Scene.from_yaml(path)
+        scene = load_scene(path)
     out = []
     for n in dofs:
         robot = serial_chain(n)
@@ -424,7 +424,7 @@ def scaling_pairs(scenario: Scenario, tolerances: list[float], states: list[Stat
                 (Path(folder) / data["payload"]).write_text(
                     (source.parent / data["payload"]).read_text()
                 )
-            scaled = dataclasses.replace(scenario, scene=Scene.from_yaml(path))
+            scaled = dataclasses.replace(scenario, scene=load_scene(path))
             ik = make_solver(scaled, "qp")
             times = []
             for state in states:

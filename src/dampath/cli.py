@@ -36,7 +36,7 @@ from dampath.results import result_folder
 from dampath.robots import Robot, UrdfRobot, load_robot, to_kaerot_notation, to_urdf
 from dampath.scenario import Scenario, check_held
 from dampath.scenario import run as run_scenario
-from dampath.scene import Scene
+from dampath.scenes import load_scene
 
 
 def robot_from_argument(spec: str, tool_frame: str | None) -> Robot:
@@ -91,7 +91,7 @@ def scene_check(path: str, robot_spec: str, tool_frame: str | None = None) -> tu
     """A report of a scene file: its parts and the home pose's clearances; and whether the
     home pose is free of collision. The home pose must lie inside the robot's joint limits,
     and a payload must be clear of the arm there (as ``simulate`` checks its seed)."""
-    scene = Scene.from_yaml(path)
+    scene = load_scene(path)
     robot = robot_from_argument(robot_spec, tool_frame)
     home = robot.check_within_limits(scene.home(robot.n), f"{path}: field 'robot.home'")
     check_robot_in(robot, scene, path)

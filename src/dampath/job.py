@@ -74,6 +74,7 @@ from dampath.scenario import (
     simulate,
 )
 from dampath.scene import Part, Payload, PayloadConfig, Scene, Solid, pose_from_xyz_rpy
+from dampath.scenes import load_scene
 from dampath.solver import IKSolver
 from dampath.task import pose_error
 
@@ -229,7 +230,7 @@ class Job:
         self.config, self.source = config, source
         self.robot = load_robot(config.robot, source.parent)
         self.robot.check_within_limits(config.start.seed, f"{source}: field 'start.seed'")
-        self.plant = Scene.from_yaml(source.parent / config.scene)
+        self.plant = load_scene(source.parent / config.scene)
         self.ik = load(IKConfig, source.parent / config.ik)
         self.payloads = {
             name: load(PayloadConfig, source.parent / s.payload).to_payload()

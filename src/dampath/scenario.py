@@ -47,6 +47,7 @@ from dampath.realtime import gc_paused
 from dampath.result import StepResult
 from dampath.robots import Robot, UrdfRobot, load_robot
 from dampath.scene import Payload, Scene, pose_from_xyz_rpy
+from dampath.scenes import load_scene
 from dampath.solver import IKSolver
 from dampath.task import pose_error
 from dampath.working_set import WorkingSetIK, solve_equality
@@ -224,7 +225,7 @@ class Scenario:
         config = validate(ScenarioConfig, read_yaml(path), str(path))
         robot = load_robot(config.robot, path.parent)
         robot.check_within_limits(config.start.seed, f"{path}: field 'start.seed'")
-        scene = Scene.from_yaml(path.parent / config.scene)
+        scene = load_scene(path.parent / config.scene)
         if scene.home_q is not None:
             robot.check_within_limits(scene.home_q, f"{config.scene}: field 'robot.home'")
         check_robot_in(robot, scene, str(path))

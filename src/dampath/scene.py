@@ -13,7 +13,6 @@ import hashlib
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Annotated, Any
 
 import numpy as np
@@ -258,14 +257,6 @@ class Scene:
             for k, solid in enumerate(part.solids):
                 check_solid(solid, f"scene part {part.name!r}, solid {k}")
         self.frames = {"world": np.eye(4), **self.frames}
-
-    @classmethod
-    def from_yaml(cls, path: str | Path) -> Scene:
-        """Load and validate a scene file (``docs/scene.md``); its ``builder`` makes the
-        parts and frames."""
-        from dampath.scenes import load_scene  # the builders depend on this module
-
-        return load_scene(path)
 
     @property
     def part_names(self) -> list[str]:
