@@ -53,10 +53,13 @@ class TickProblem:
         k = len(self.rows.names)
         own = {"q": (n,), "c": (n,), "grad_H": (n,), "M": (n, n), "J": (6, n), "b": (6,)}
         lines = {"G": (k, n), "h": (k,), "value": (k,), "gain": (k,)}
-        mine = {name: _finite(f"problem.{name}", getattr(self, name), shape)
-                for name, shape in own.items()}  # fmt: skip
-        rows = {name: _finite(f"problem.rows.{name}", getattr(self.rows, name), shape)
-                for name, shape in lines.items()}  # fmt: skip
+        mine = {
+            key: _finite(f"problem.{key}", getattr(self, key), shape) for key, shape in own.items()
+        }
+        rows = {
+            key: _finite(f"problem.rows.{key}", getattr(self.rows, key), shape)
+            for key, shape in lines.items()
+        }
         ids = np.asarray(self.rows.ids)
         if ids.shape != (k,) or ids.dtype.kind not in "iu" or len(self.rows.family) != k:
             raise InputError(
@@ -65,8 +68,8 @@ class TickProblem:
             )
         if not isinstance(self.H, int | float | np.floating) or not np.isfinite(self.H):
             raise InputError(f"problem.H must be a finite number, got {self.H!r}")
-        same = all(v is getattr(self, k) for k, v in mine.items())
-        if same and all(v is getattr(self.rows, k) for k, v in rows.items()):
+        same = all(value is getattr(self, key) for key, value in mine.items())
+        if same and all(value is getattr(self.rows, key) for key, value in rows.items()):
             return self  # as built: nothing copied
         return replace(self, **mine, rows=replace(self.rows, **rows))
 

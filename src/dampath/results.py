@@ -276,9 +276,10 @@ def _commit(out: Path, staging: Path, kind: str, add: bool) -> None:
         )
     new = {name: entry(staging / name) for name in staged}
     files = {**found.owned, **new} if add else new
-    # Meanwhile the marker names the earlier run's files and the new ones (a new one's
-    # entry where both have a name): a commit cut short leaves every file dampath wrote
-    # that it names still dampath's, and one that failed is marked as it ended.
+    # Meanwhile the marker names the earlier run's files and the new ones (the new one's
+    # entry where both have a name): a commit killed midway leaves the new files already
+    # in and the earlier ones of other names dampath's; one that fails is marked as it
+    # ended (_as_found).
     _mark(out, staging, kind, {**found.owned, **new})
     try:
         for name in staged:
