@@ -43,6 +43,7 @@ def job_run(request):
     return job, start, stages, summarize_job(job, start, stages)
 
 
+@pytest.mark.slow  # the whole install and removal, both methods: minutes
 def test_the_whole_job_runs_with_both_methods_without_collision_or_limit(job_run):
     """Every stage, both methods: no collision (scene, mount, seated segments, self), no
     joint past its limit, every tick solved, the tool within 1 mm and 0.1 deg."""
@@ -61,6 +62,7 @@ def test_the_whole_job_runs_with_both_methods_without_collision_or_limit(job_run
     assert {r.method for s in stages for r in s.runs} == {"qp", "working-set"}
 
 
+@pytest.mark.slow  # the whole install and removal, both methods: minutes
 def test_the_methods_agree_on_the_active_set_as_in_the_demo(job_run):
     """The QP's active set equals the working set on every compared tick, as in make demo,
     and the two integrations stay together."""
@@ -72,6 +74,7 @@ def test_the_methods_agree_on_the_active_set_as_in_the_demo(job_run):
         assert agreement.compared == len(agreement.same_set) > 0
 
 
+@pytest.mark.slow  # the whole install and removal, both methods: minutes
 def test_payload_and_seated_segments_change_stage_by_stage(job_run):
     """The payload is what the stage holds; the seated segments are parts of the scene; the
     gripper rides only on the one it touches; every seated part is checked (a clearance)."""
@@ -90,6 +93,7 @@ def test_payload_and_seated_segments_change_stage_by_stage(job_run):
     assert job.gripper == frozenset({"link7"})
 
 
+@pytest.mark.slow  # the whole install and removal, both methods: minutes
 def test_the_summary_gives_each_segment_and_the_whole(job_run):
     job, _, stages, summary = job_run
     names = list(job.config.segments)
