@@ -15,7 +15,7 @@ from dampath import benchmark
 from dampath.cli import main
 from dampath.distances.narrow_phase import cpp_chosen
 from dampath.results import survey
-from dampath.scenario import Scenario
+from dampath.scenario import Scenario, make_solver
 
 
 @pytest.fixture(scope="module")
@@ -94,19 +94,34 @@ def test_bench_never_writes_over_a_file_it_did_not_write(tmp_path, capsys):
 
 
 @pytest.mark.skipif(not cpp_chosen(), reason="the breakdown times the C++ narrow phase")
-def test_breakdown_parts_and_the_rest_make_the_tick():
-    """benchmarks/bench_breakdown.py on a few ticks: every part timed, the rest the tick
-    minus the parts, the table holding every row."""
+def test_breakdown_parts_replay_the_ticks_own_calls():
+    """benchmarks/bench_breakdown.py times each part of the tick alone, replayed on copies
+    of the tick's data: the replays must compute what the tick did (DAQP the tick's qdot,
+    the Jacobians and the joint placements the state's), or their times are of something
+    else; then every part is timed and the table holds every row."""
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
     import bench_breakdown
 
+    scenario = Scenario.from_yaml(bench_breakdown.CONFIG)
+    qp = make_solver(scenario, "qp", "daqp")
+    parts = bench_breakdown.Parts(qp)
+    for q, twist, pose in benchmark.path_states(scenario, 40)[::8]:
+        result = qp.step(q, twist, scenario.dt, target=pose)
+        engine = qp.engine
+        poses = qp.state.poses[engine._body_joint] @ engine._body_local
+        calls = parts.calls(q, poses, engine.narrow.measured, result)
+        x, _, flag = calls[bench_breakdown.NATIVE[3]]()
+        assert flag == 1 and np.allclose(x, result.qdot, atol=1e-9)
+        calls[bench_breakdown.NATIVE[0]]()
+        assert np.array_equal(parts.data.J, qp.state.data.J)
+        assert np.array_equal(calls[bench_breakdown.READS[0]](), qp.state.poses)
+        distances = calls[bench_breakdown.NATIVE[1]]()
+        assert distances.shape == engine.narrow.measured.shape and np.isfinite(distances).all()
     medians = bench_breakdown.measure(16, block=8)
-    parts = bench_breakdown.NATIVE + bench_breakdown.READS
-    assert all(medians[name] > 0 for name in parts)
-    rest = medians[bench_breakdown.TICK] - sum(medians[name] for name in parts)
-    assert medians[bench_breakdown.REST] == pytest.approx(rest)
+    parts_timed = bench_breakdown.NATIVE + bench_breakdown.READS
+    assert all(0 < medians[name] < medians[bench_breakdown.TICK] for name in parts_timed)
     table = bench_breakdown.markdown(medians, 16)
-    assert all(f"| {name} |" in table for name in (*parts, bench_breakdown.REST))
+    assert all(f"| {name} |" in table for name in (*parts_timed, bench_breakdown.REST))
 
 
 def test_latest_json_says_the_ticks_measured(tmp_path):
