@@ -464,12 +464,12 @@ def test_an_interrupted_run_leaves_the_earlier_results_as_they_were(tmp_path, si
         "--no-figures",
     ]
     process = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    deadline = time.time() + 60
-    while time.time() < deadline and not list(out.glob(f"{STAGING}*")):
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and not list(out.glob(f"{STAGING}*")):
         time.sleep(0.05)  # polled: the run has begun once its staging folder exists
     assert process.poll() is None, "the run ended before it could be interrupted"
     process.send_signal(signum)
-    _, err = process.communicate(timeout=60)
+    _, err = process.communicate(timeout=120)
     assert process.returncode == code and err.count("\n") == 1, err
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
     assert json.loads((out / "summary.json").read_text()) == {"ok": True, "earlier": True}

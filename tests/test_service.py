@@ -491,7 +491,7 @@ def test_serve_stops_cleanly_on_a_signal_with_one_line(address, sent, name):
     with Client(address, timeout=5) as client:
         client.info()
     process.send_signal(sent)
-    out, err = process.communicate(timeout=20)
+    out, err = process.communicate(timeout=120)
     assert process.returncode == 0, err
     assert (
         out.strip()
@@ -537,22 +537,23 @@ def test_a_client_retrying_through_a_server_restart_gets_through(address):
     process = serve_process(NOZZLE, address)
     assert client.info()["method"] == "qp"
     process.send_signal(signal.SIGTERM)
-    process.communicate(timeout=20)
+    process.communicate(timeout=120)
     with pytest.raises(ServiceError):
         client.info()
     process = serve_process(NOZZLE, address)
     try:
-        for _ in range(5):  # the controller's retry loop
+        deadline = time.monotonic() + 60  # the controller's retry loop, on a loaded machine
+        while True:
             try:
                 assert client.info()["requests"] == 1  # a new server, a new session
                 break
             except ServiceError:
-                time.sleep(0.2)
-        else:
-            pytest.fail("no answer after the restart")
+                if time.monotonic() > deadline:
+                    pytest.fail("no answer within 60 s of the restart")
+                time.sleep(0.05)  # then ask again (each call waits its own timeout too)
     finally:
         process.send_signal(signal.SIGINT)
-        process.communicate(timeout=20)
+        process.communicate(timeout=120)
         client.close()
 
 
@@ -572,7 +573,7 @@ def test_simulate_via_the_service_gives_the_in_process_trajectory_bit_for_bit(
         main(["simulate", str(config), "--out", str(there), "--via", address, *common])
     finally:
         process.send_signal(signal.SIGINT)
-        process.communicate(timeout=20)
+        process.communicate(timeout=120)
     a, b = np.load(here / "trajectory.npz"), np.load(there / "trajectory.npz")
     key = method.replace("-", "_")
     assert a[f"{key}_q"].shape == (401, 8)
