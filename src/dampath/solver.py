@@ -118,7 +118,7 @@ class IKSolver(abc.ABC):
             if scene is not None
             else None
         )
-        self.state = TickState(self.robot, self.engine)
+        self.state = TickState(self.robot)
         self.M = weight_matrix(self.robot, self.config.weights)
         payload = scene.payload if scene is not None else None
         for k, objective in enumerate(objectives):
@@ -274,7 +274,7 @@ class IKSolver(abc.ABC):
         target = None if target is None else check_target(target)
         q = self.check_q(q)
         recovering = not kernels.inside(q, *self._inside)
-        state = self.state.update(q)
+        state = self._measured(q)
         start = time.perf_counter()
         value, grad = total(self.objectives, state)
         jac, b = self.task.rows(state, xdot_d, target)
@@ -306,6 +306,20 @@ class IKSolver(abc.ABC):
                 f"the tick at q = {state.q.tolist()} has a non-finite gradient or row"
             )
         return problem
+
+    def _measured(self, q: np.ndarray) -> TickState:
+        """The tick's state at ``q``: its kinematics pass, then its distances (the engine
+        reads the state); either failing leaves the state at no configuration."""
+        state = self.state.update(q)
+        if self.engine is not None:
+            start = time.perf_counter()
+            try:
+                state.distances = self.engine.measure(state)
+            except BaseException:
+                state.forget()
+                raise
+            state.timings["distances"] = time.perf_counter() - start
+        return state
 
     def _rows(self, limit: Limit, state: TickState, dt: float) -> Rows:
         """A limit's rows (local ids); a user limit's rows are checked and copied into

@@ -1,10 +1,10 @@
-"""One tick's state: q, the Pinocchio data after the tick's one kinematics pass, the geometry
-placements and the distance report. Every part of a tick (objectives, the task, limits)
-reads its inputs from it, and nothing else.
+"""One tick's state: q, the Pinocchio data after the tick's one kinematics pass, and the
+distance report. Every part of a tick (objectives, the task, limits) reads its inputs from
+it, and nothing else.
 
 A solver keeps one :class:`TickState` and calls :meth:`TickState.update` once per tick, as
-Pink keeps one ``Configuration``; everything read from the state between two updates
-belongs to the q of the last update.
+Pink keeps one ``Configuration``, then gives it its engine's distance report; everything
+read from the state between two updates belongs to the q of the last update.
 """
 
 from __future__ import annotations
@@ -19,26 +19,26 @@ from dampath import kernels
 from dampath.errors import RobotModelError
 
 if TYPE_CHECKING:
-    from dampath.distances import DistanceEngine, DistanceReport
+    from dampath.distances.report import DistanceReport
     from dampath.robots.robot import Robot
 
 
 class TickState:
     """Kinematics of ``robot`` at one configuration, and its distances to a scene.
 
-    ``update(q)`` runs, in this order and only there: forward kinematics with the joint
-    Jacobians (``pinocchio.computeJointJacobians``) and, with an ``engine``, the geometry
-    placements and the distance report (``distances``). The tick needs no kinematic
-    Hessian (the manipulability kernel takes dJ/dq from J: :mod:`dampath.objective`);
-    :meth:`kinematic_hessian` computes Pinocchio's on demand.
-    ``timings`` holds the seconds of the two phases, ``kinematics`` and ``distances``.
+    ``update(q)`` runs forward kinematics with the joint Jacobians
+    (``pinocchio.computeJointJacobians``), and only there; the solver then gives the state
+    its distance report (``distances``: its engine's ``measure(state)``, which reads the
+    state and calls nothing of it). The tick needs no kinematic Hessian (the
+    manipulability kernel takes dJ/dq from J: :mod:`dampath.objective`);
+    :meth:`kinematic_hessian` computes Pinocchio's on demand. ``timings`` holds the
+    seconds of the two phases, ``kinematics`` and ``distances`` (the solver's).
     """
 
-    def __init__(self, robot: Robot, engine: DistanceEngine | None = None) -> None:
+    def __init__(self, robot: Robot) -> None:
         self.robot = robot
         self.model = robot.model
         self.data = robot.model.createData()
-        self.engine = engine
         self.q = np.full(robot.n, np.nan)  # no pass yet
         self.distances: DistanceReport | None = None
         self.timings: dict[str, float] = {}
@@ -62,22 +62,26 @@ class TickState:
                     self.support[j, self.model.joints[k].idx_v] = 1.0
 
     def update(self, q: object) -> TickState:
-        """The tick's one pass at ``q`` (shape ``(n,)``, finite; rad and m). A pass that
-        fails leaves the state at no configuration (q NaN, no distances), never half of
-        one."""
+        """The tick's one kinematics pass at ``q`` (shape ``(n,)``, finite; rad and m), no
+        distances yet. A pass that fails leaves the state at no configuration
+        (:meth:`forget`), never half of one."""
         q = self.robot.check_q(q)
         start = time.perf_counter()
+        self.distances = None
         try:
             pin.computeJointJacobians(self.model, self.data, q)
             self.q = q
             self.poses = kernels.homogeneous(self._rotations, self._translations)
-            done = time.perf_counter()
-            self.distances = self.engine.measure(self) if self.engine is not None else None
         except BaseException:
-            self.q, self.distances = np.full(self.robot.n, np.nan), None
+            self.forget()
             raise
-        self.timings = {"kinematics": done - start, "distances": time.perf_counter() - done}
+        self.timings = {"kinematics": time.perf_counter() - start, "distances": 0.0}
         return self
+
+    def forget(self) -> None:
+        """Leave the state at no configuration: q NaN, no distances (after a pass, or the
+        distances of one, that failed)."""
+        self.q, self.distances = np.full(self.robot.n, np.nan), None
 
     def _frame(self, frame: str) -> tuple[int, int, np.ndarray]:
         """A named frame's index, its joint and its placement there (4x4), or
