@@ -23,6 +23,7 @@ import dampath
 from conftest import CONFIGS
 from dampath import ConfigError, DampathError, IKConfig, InputError, RobotModelError, StepStatus
 from dampath.errors import MESSAGE_LIMIT
+from dampath.methods import make
 from dampath.qp import ROW_TOLERANCE
 from dampath.report import finite
 from dampath.results import STAGING, result_folder
@@ -401,6 +402,11 @@ def test_urdfs_dampath_cannot_control_are_refused(tmp_path, kind, axis, mimic, m
             "target must be a finite 4x4 pose",
         ),
         (lambda: dampath.pose_error([[1, 0], [0, 1]], np.eye(4)), InputError, "pose"),
+        (
+            lambda: make(dampath.kaerot(), None, IKConfig(), "working_set"),
+            ConfigError,
+            "method 'working_set' is not one of qp, working-set",
+        ),
     ],
 )
 def test_small_misuses_give_dampath_errors(call, error, message):

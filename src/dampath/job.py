@@ -48,12 +48,12 @@ from dampath.config import (
 from dampath.distances import convex_shape, payload_clearance
 from dampath.distances.engine import check_robot_in
 from dampath.errors import ConfigError, ScenarioError
+from dampath.methods import METHODS
 from dampath.objective import Posture
 from dampath.planner import Planner
 from dampath.robots import Robot, UrdfRobot, load_robot
 from dampath.scenario import (
     MAX_TICKS,
-    METHODS,
     Run,
     Scenario,
     ScenarioConfig,

@@ -19,7 +19,7 @@ from collections.abc import Callable, Iterator
 from contextlib import AbstractContextManager, contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any, Literal, Protocol
+from typing import Annotated, Any, Protocol
 
 import numpy as np
 import pinocchio as pin
@@ -42,6 +42,7 @@ from dampath.distances.engine import check_robot_in
 from dampath.distances.pairs import self_pairs
 from dampath.distances.shapes import payload_object
 from dampath.errors import ConfigError, ScenarioError
+from dampath.methods import METHODS, make
 from dampath.qp import VelocityIK
 from dampath.realtime import gc_paused
 from dampath.result import StepResult
@@ -51,10 +52,6 @@ from dampath.scenes import load_scene
 from dampath.solver import IKSolver
 from dampath.task import pose_error
 from dampath.working_set import WorkingSetIK, solve_equality
-
-Method = Literal["qp", "working-set"]
-METHODS: dict[str, type[IKSolver]] = {"qp": VelocityIK, "working-set": WorkingSetIK}
-
 
 #: The most ticks a scenario may ask for (about 17 minutes at 1 kHz).
 MAX_TICKS = 1_000_000
@@ -563,12 +560,9 @@ def simulate(
 
 
 def make_solver(scenario: Scenario, method: str, solver_name: str | None = None) -> IKSolver:
-    """The solver of ``method`` for the scenario, its QP backend overridden when given."""
-    config = scenario.ik_config
-    if solver_name is not None:
-        solver = config.solver.model_copy(update={"name": solver_name})
-        config = IKConfig.model_validate({**config.model_dump(), "solver": solver.model_dump()})
-    return METHODS[method](scenario.robot, scenario.scene, config)
+    """The solver of ``method`` for the scenario (:func:`dampath.methods.make`), its QP
+    backend overridden when given."""
+    return make(scenario.robot, scenario.scene, scenario.ik_config, method, solver_name)
 
 
 def run(
