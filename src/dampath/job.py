@@ -25,13 +25,16 @@ import math
 from collections.abc import Callable
 from contextlib import AbstractContextManager
 from dataclasses import dataclass
+from itertools import combinations
 from pathlib import Path
 from typing import Annotated, Any
 
 import coal
 import numpy as np
+import pinocchio as pin
 import pydantic
 
+from dampath import kernels
 from dampath.checks import Verdict, judge
 from dampath.compare import divergence
 from dampath.config import (
@@ -76,7 +79,6 @@ from dampath.scenario import (
 from dampath.scene import Part, Payload, PayloadConfig, Scene, Solid, pose_from_xyz_rpy
 from dampath.scenes import load_scene
 from dampath.solver import IKSolver
-from dampath.task import pose_error
 
 Name = Annotated[str, pydantic.Field(min_length=1, max_length=64)]
 
@@ -260,14 +262,16 @@ class Job:
         for name, payload in self.payloads.items():
             placed = dataclasses.replace(self.plant, payload=payload)
             part, distance = payload_clearance(
-                placed, self.seats[name] @ inverse(payload.placement)
+                placed, self.seats[name] @ pin.SE3(payload.placement).inverse().homogeneous
             )
             if distance < 0.0:
                 raise ConfigError(
                     f"{self.source}: segments.{name} seated is {-distance:.4f} m deep in the "
                     f"plant's {part} ({name}/{part})"
                 )
-        together = {tuple(sorted(pair)) for s in self.config.stages for pair in _pairs(s.seated)}
+        together = {
+            tuple(sorted(pair)) for s in self.config.stages for pair in combinations(s.seated, 2)
+        }
         for a, b in sorted(together):
             distance = solid_distance(self.seated[a], self.seated[b])
             if distance < 0.0:
@@ -414,18 +418,6 @@ def _ends(path: Any) -> tuple[WaypointConfig, ...]:
     )
 
 
-def _pairs(names: tuple[str, ...]) -> list[tuple[str, str]]:
-    return [(a, b) for i, a in enumerate(names) for b in names[i + 1 :]]
-
-
-def inverse(pose: np.ndarray) -> np.ndarray:
-    """The inverse of a rigid 4x4 pose."""
-    out = np.eye(4)
-    out[:3, :3] = pose[:3, :3].T
-    out[:3, 3] = -pose[:3, :3].T @ pose[:3, 3]
-    return out
-
-
 def solid_distance(a: Solid, b: Solid) -> float:
     """The signed distance (m) between two convex solids (world): negative when they
     overlap (minus the penetration depth)."""
@@ -500,7 +492,7 @@ def resume(scenario: Scenario, qp: IKSolver | None, q: np.ndarray, stage: StageR
     if qp is None:
         qp = METHODS["qp"](scenario.robot, scenario.scene, scenario.ik_config)
     twist, pose = scenario.reference(0.0)
-    error = pose_error(qp.fk(q), pose)
+    error = kernels.pose_error(qp.fk(q), pose)
     tol = scenario.config.tolerances
     if np.linalg.norm(error[:3]) > tol.position or np.linalg.norm(error[3:]) > tol.orientation:
         raise ScenarioError(

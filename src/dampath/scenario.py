@@ -25,6 +25,7 @@ import numpy as np
 import pinocchio as pin
 import pydantic
 
+from dampath import kernels
 from dampath.compare import Agreement, TickComparison, divergence, drive
 from dampath.config import (
     Angles3,
@@ -50,7 +51,6 @@ from dampath.robots import Robot, UrdfRobot, load_robot
 from dampath.scene import Payload, Scene, pose_from_xyz_rpy
 from dampath.scenes import load_scene
 from dampath.solver import IKSolver
-from dampath.task import pose_error
 from dampath.working_set import WorkingSetIK, solve_equality
 
 #: The most ticks a scenario may ask for (about 17 minutes at 1 kHz).
@@ -363,7 +363,7 @@ def optimal_start(scenario: Scenario, qp: VelocityIK, ws: WorkingSetIK) -> Start
         if np.abs(result.qdot).max() < start.tolerance:
             settled, used = True, tick + 1
             break
-    error = pose_error(qp.fk(q), target)
+    error = kernels.pose_error(qp.fk(q), target)
     position, orientation = np.linalg.norm(error[:3]), np.linalg.norm(error[3:])
     if qp.task.beyond(position, orientation):
         raise ScenarioError(
@@ -485,7 +485,7 @@ class _Recorder:
         if k:  # this tick's distances, at q_k, are the check of tick k - 1
             self.check(self._report(result))
         pose = self.scenario.path.at((k + 1) * self.scenario.dt)[0]
-        self.errors.append(pose_error(self.solver.robot.fk(q), pose))
+        self.errors.append(kernels.pose_error(self.solver.robot.fk(q), pose))  # plain arrays
         self.qdot.append(result.qdot)
         self.active.append(tuple(result.active.tolist()))
         self.names.append(result.active_names)
