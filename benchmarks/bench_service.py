@@ -35,7 +35,6 @@ import numpy as np
 import dampath
 from dampath import benchmark, protocol
 from dampath.client import Client
-from dampath.protocol import array
 from dampath.realtime import gc_paused
 from dampath.results import result_folder
 from dampath.scenario import Scenario
@@ -76,9 +75,8 @@ class _Sized(Client):
 
 
 def request_size(q: np.ndarray, xdot_d: np.ndarray, dt: float, target: np.ndarray) -> int:
-    """The bytes of a step request (the same for every state of a run, but for its id)."""
-    params = {"q": array(q), "xdot_d": array(xdot_d), "dt": dt, "target": array(target)}
-    return len(protocol.request("step", params, 1 << 20))
+    """The bytes of a step frame (the same for every state of a run)."""
+    return len(protocol.step_request(1, q, xdot_d, dt, target))
 
 
 def _interleaved(address: str, echo: str, ticks: int, queue) -> None:

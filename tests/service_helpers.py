@@ -8,6 +8,7 @@ import sys
 import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
+from dataclasses import fields
 from pathlib import Path
 
 import msgpack
@@ -15,6 +16,7 @@ import numpy as np
 import pytest
 
 from dampath import protocol as wire
+from dampath.client import RemoteResult
 from dampath.scenario import Scenario
 from dampath.service import Server
 
@@ -66,13 +68,24 @@ def request(method: str, params: dict | None = None, ident: int = 7, **override)
 
 
 def answer(server: Server, payload: bytes, peer: bytes = b"peer") -> dict:
-    """The server's reply to ``payload`` from ``peer``, without a socket."""
-    return msgpack.unpackb(server.handle(peer, payload))
+    """The server's reply to ``payload`` from ``peer``, without a socket: a map, a step
+    reply as ``{"ok": True, "id", "result": {field: value}}`` (RemoteResult's fields)."""
+    return decoded(server.handle(peer, payload))
 
 
-def step_params(scenario: Scenario, **override) -> dict:
-    """A step's params at the scenario's START seed."""
+def decoded(reply: bytes) -> dict:
+    """A reply's bytes as a map (a step reply's fields by RemoteResult's names)."""
+    if reply[:1] != wire.STEP_REPLY:
+        return msgpack.unpackb(reply)
+    ident, values = wire.parse_step_reply(reply)
+    names = [f.name for f in fields(RemoteResult)]
+    return {"ok": True, "id": ident, "result": dict(zip(names, values, strict=True))}
+
+
+def step_frame(scenario: Scenario, ident: int = 7, **override) -> bytes:
+    """A step frame at the scenario's START seed, with its reference's twist and target;
+    ``override`` replaces ``q``, ``xdot_d``, ``dt`` or ``target`` (None: no target)."""
     xdot_d, target = scenario.reference(0.0)
     q = np.array(scenario.config.start.seed)
-    params = {"q": wire.array(q), "xdot_d": wire.array(xdot_d), "dt": scenario.dt}
-    return params | {"target": wire.array(target)} | override
+    given = {"q": q, "xdot_d": xdot_d, "dt": scenario.dt, "target": target} | override
+    return wire.step_request(ident, given["q"], given["xdot_d"], given["dt"], given["target"])

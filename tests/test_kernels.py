@@ -621,3 +621,132 @@ def test_bound_rows_as_the_reference(seed, k):
     )
     assert np.array_equal(got[0], want[0]) and np.array_equal(got[1], want[1])
     assert np.all(got[0] >= floor)
+
+
+# -- the service's wire ------------------------------------------------------------------------
+
+layouts = st.sampled_from(["c", "fortran", "strided", "int32", "big-endian"])
+
+
+def _laid_out(values: np.ndarray, layout: str) -> np.ndarray:
+    """``values`` (2-d) as an array of another layout, the same numbers."""
+    if layout == "fortran":
+        return np.asfortranarray(values)
+    if layout == "strided":
+        wide = np.zeros((values.shape[0], 2 * values.shape[1]))
+        wide[:, ::2] = values
+        return wide[:, ::2]
+    if layout == "int32":
+        return np.round(values).astype(np.int32)
+    if layout == "big-endian":
+        return values.astype(">f8")
+    return values
+
+
+@settings(max_examples=100, deadline=None)
+@given(
+    seeds, st.lists(st.sampled_from(["bytes", "float", "f8", "i8", "pose"]), max_size=8), layouts
+)
+def test_to_wire_as_the_reference(seed, kinds, layout):
+    """Bytes, floats (np.float64 too), float and integer arrays of any layout, one after
+    the other: native and reference give the same bytes, those of numpy's <f8 / <i8."""
+    rng = np.random.default_rng(seed)
+    parts = []
+    for kind in kinds:
+        if kind == "bytes":
+            parts.append(rng.bytes(int(rng.integers(0, 20))))
+        elif kind == "float":
+            parts.append(float(rng.normal()) if rng.random() < 0.5 else np.float64(rng.normal()))
+        elif kind == "i8":
+            parts.append(rng.integers(-(2**62), 2**62, int(rng.integers(0, 9))))
+        else:
+            shape = (4, 4) if kind == "pose" else (1, int(rng.integers(0, 9)))
+            values = _laid_out(rng.normal(size=shape) * 100, layout)
+            parts.append(values if kind == "pose" else values[0])
+    wire = native.to_wire(tuple(parts))
+    assert wire == reference.to_wire(tuple(parts))
+    expected = b"".join(
+        p
+        if isinstance(p, bytes)
+        else np.asarray(p, "<i8" if np.asarray(p).dtype.kind in "iub" else "<f8").tobytes()
+        for p in parts
+    )
+    assert wire == expected
+
+
+def _reply(rng, n, a, k, names):
+    """A step reply's bytes as dampath.protocol.step_reply writes them."""
+    from dampath import protocol
+
+    head = protocol.REPLY_HEAD.pack(
+        2, 4, int(rng.integers(0, 7)), n, int(rng.integers(0, 2**63)) * 2 + 1, a, k, 6, 7
+    )
+    text = ("\0".join(names) + "\0").encode() if names else b""
+    floats = rng.normal(size=n + a + k + 6 + 1 + 7)
+    return head + floats.tobytes() + rng.integers(1, 999, a + k).tobytes() + text
+
+
+@settings(max_examples=100, deadline=None)
+@given(
+    seeds,
+    st.integers(0, 9),
+    st.lists(st.text(st.characters(blacklist_characters="\0"), max_size=12), max_size=5),
+    st.integers(0, 40),
+    st.sampled_from(["whole", "cut", "flip", "noise"]),
+)
+def test_read_reply_and_read_step_as_the_reference(seed, n, names, k, spoil):
+    """Step replies and step frames, whole or spoilt (cut short, a byte flipped, random
+    bytes): native and reference read the same fields, or both refuse (None)."""
+    from dampath import protocol
+
+    rng = np.random.default_rng(seed)
+    timings, statuses = protocol.TIMINGS, protocol.STATUSES
+    reply = _reply(rng, n, len(names), k, names)
+    target = rng.normal(size=(4, 4)) if rng.random() < 0.5 else None
+    frame = protocol.step_request(
+        int(rng.integers(0, 2**63)) * 2 + 1, rng.normal(size=n), rng.normal(size=6), 1e-3, target
+    )
+    if spoil != "whole":
+        spoilt = []
+        for payload in (reply, frame):
+            data = bytearray(payload)
+            if spoil == "cut":
+                data = data[: int(rng.integers(0, len(data)))]
+            elif spoil == "flip":
+                data[int(rng.integers(0, min(len(data), 40)))] ^= 1 << int(rng.integers(8))
+            else:
+                data = bytearray(rng.bytes(len(data)))
+            spoilt.append(bytes(data))
+        reply, frame = spoilt
+    a = native.read_reply(reply, 4, timings, statuses)
+    b = reference.read_reply(reply, 4, timings, statuses)
+    assert (a is None) == (b is None)
+    if a is not None:
+        assert a[0] == b[0] and len(a[1]) == len(b[1]) == 11
+        for x, y in zip(a[1], b[1], strict=True):
+            if isinstance(x, np.ndarray):
+                assert (
+                    x.dtype == y.dtype
+                    and x.flags.writeable
+                    and np.array_equal(x, y, equal_nan=True)
+                )
+            elif isinstance(x, float):
+                assert x == y or (np.isnan(x) and np.isnan(y))
+            elif isinstance(x, dict):
+                assert list(x) == list(timings) and np.array_equal(
+                    list(x.values()), list(y.values()), equal_nan=True
+                )
+            else:
+                assert x == y
+        if spoil == "whole":
+            assert a[1][2] == tuple(names)
+    for joints in (n, n + 1):
+        c, d = native.read_step(frame, 4, joints), reference.read_step(frame, 4, joints)
+        assert (c is None) == (d is None)
+        if c is not None:
+            assert c[0] == d[0] and c[3] == d[3] or (np.isnan(c[3]) and np.isnan(d[3]))
+            for x, y in zip((c[1], c[2], c[4]), (d[1], d[2], d[4]), strict=True):
+                assert (x is None) == (y is None)
+                assert x is None or (x.shape == y.shape and np.array_equal(x, y, equal_nan=True))
+        if spoil == "whole":
+            assert (c is None) == (joints != n)

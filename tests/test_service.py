@@ -28,7 +28,7 @@ from dampath.cli import main  # noqa: E402
 from dampath.client import Client  # noqa: E402
 from dampath.scenario import Scenario, make_solver, optimal_start  # noqa: E402
 from dampath.service import Server, keygen  # noqa: E402
-from service_helpers import answer, request, serve_process, serving, step_params  # noqa: E402
+from service_helpers import answer, request, serve_process, serving, step_frame  # noqa: E402
 
 NOZZLE = CONFIGS / "nozzle_dam.yaml"
 
@@ -96,24 +96,36 @@ def bare(nozzle, tmp_path_factory):
     server.close()
 
 
+def _frame(version=wire.VERSION, flags=0, n=8, size=None) -> bytes:
+    """A step frame's header and zeros, ``size`` bytes in all (default: the right size)."""
+    size = 16 + 8 * (n + 7 + 16 * (flags & 1)) if size is None else size
+    return (wire.STEP_HEAD.pack(1, version, flags, n, 5) + bytes(size))[:size]
+
+
 @pytest.mark.parametrize(
     ("payload", "code", "message"),
     [
         (b"\xc1", "malformed", "not msgpack"),
-        (msgpack.packb({"v": 3, "id": 1, "method": "step"})[:-3], "malformed", "truncated"),
+        (msgpack.packb({"v": 4, "id": 1, "method": "info"})[:-3], "malformed", "truncated"),
         (b"hello", "malformed", "not one msgpack object"),
         (msgpack.packb([1, 2]), "malformed", "a request is a map"),
         (request("info", v=1), "version", "protocol version 1"),
         (request("info", v=True), "version", "protocol version True"),
-        (request("info", v=2), "version", "protocol version 2"),
-        (request("info", v=3.0), "version", "protocol version 3.0"),
-        (request("info", v="3"), "version", "protocol version '3'"),
+        (request("info", v=3), "version", "protocol version 3"),
+        (request("info", v=4.0), "version", "protocol version 4.0"),
+        (request("info", v="4"), "version", "protocol version '4'"),
         (request("info", v=None), "version", "protocol version None"),
         (request("info", ident=-1), "bad_field", "'id'"),
         (request("jump"), "unknown_method", "unknown method 'jump'"),
-        (request("step"), "bad_field", "field 'q' is missing"),
-        (msgpack.packb({"v": 3, "id": 1, "method": "step", "params": [1]}), "bad_field", "map"),
+        (request("step"), "malformed", "a step is sent as a step frame"),
+        (msgpack.packb({"v": 4, "id": 1, "method": "fk", "params": [1]}), "bad_field", "map"),
         (b"\x00" * (wire.MAX_REQUEST + 1), "too_large", "at most 1048576"),
+        (_frame(size=10), "malformed", "a step frame of 10 bytes: its header is 16"),
+        (_frame(version=3), "version", "step frame of protocol version 3"),
+        (_frame(flags=2), "bad_field", "flags 0x2"),
+        (_frame(n=7), "bad_field", "field 'q': the frame gives n = 7; this robot has 8"),
+        (_frame(size=200), "bad_field", "n = 8 without a target is 136 bytes, got 200"),
+        (_frame(flags=1, size=136), "bad_field", "with a target is 264 bytes, got 136"),
     ],
 )
 def test_a_malformed_request_gets_an_error_naming_it_and_the_server_goes_on(
@@ -122,28 +134,29 @@ def test_a_malformed_request_gets_an_error_naming_it_and_the_server_goes_on(
     reply = answer(bare, payload)
     assert reply["ok"] is False and reply["error"]["code"] == code
     assert message in reply["error"]["message"], reply["error"]["message"]
-    good = answer(bare, request("step", step_params(nozzle), ident=8))
+    if payload[:1] == wire.STEP and len(payload) >= 16:
+        assert reply["id"] == 5  # a frame's id is read with its header
+    good = answer(bare, step_frame(nozzle, ident=8))
     assert good["ok"] is True and good["id"] == 8
 
 
 @pytest.mark.parametrize(
     ("field", "value", "code", "message"),
     [
-        ("q", None, "bad_field", "must be bin"),
-        ("q", wire.array(np.zeros(7)), "bad_field", "must be 64 bytes"),
-        ("q", wire.array(np.full(8, np.nan)), "tick_error", "must be finite"),
-        ("dt", "fast", "bad_field", "'dt' must be a finite number"),
-        ("dt", math.nan, "bad_field", "'dt' must be a finite number"),
+        ("q", np.zeros(7), "bad_field", "this robot has 8 joints"),
+        ("q", np.full(8, np.nan), "tick_error", "must be finite"),
+        ("dt", math.nan, "tick_error", "dt must be a finite number"),
+        ("dt", math.inf, "tick_error", "dt must be a finite number"),
         ("dt", -1.0, "tick_error", "dt"),
-        ("xdot_d", wire.array(np.full(6, 1e9)), "tick_error", "at most 1000"),
-        ("target", wire.array(np.eye(3)), "bad_field", "must be 128 bytes"),
-        ("speed", 1.0, "bad_field", "unknown step fields"),
+        ("xdot_d", np.full(6, 1e9), "tick_error", "at most 1000"),
+        ("target", np.eye(3), "bad_field", "with a target is 264 bytes, got 208"),
+        ("target", 2 * np.eye(4), "tick_error", "target"),
     ],
 )
 def test_a_bad_field_is_named_and_typed_as_the_library_types_it(
     bare, nozzle, field, value, code, message
 ):
-    reply = answer(bare, request("step", step_params(nozzle, **{field: value})))
+    reply = answer(bare, step_frame(nozzle, **{field: value}))
     assert reply["ok"] is False and reply["id"] == 7
     assert reply["error"]["code"] == code and reply["error"]["type"] == "InputError"
     assert message in reply["error"]["message"] and "\n" not in reply["error"]["message"]
@@ -152,12 +165,12 @@ def test_a_bad_field_is_named_and_typed_as_the_library_types_it(
 def test_a_tick_that_raises_becomes_an_error_reply(bare, nozzle, monkeypatch, capsys):
     session = bare.sessions[b"peer"]
     monkeypatch.setattr(session.solver, "step", lambda *a: 1 / 0)
-    reply = answer(bare, request("step", step_params(nozzle)))
+    reply = answer(bare, step_frame(nozzle))
     assert reply["error"]["code"] == "internal" and reply["error"]["type"] == "ZeroDivisionError"
     assert "service.py" in reply["error"]["message"]
     assert "request failed" in capsys.readouterr().err
     monkeypatch.undo()
-    assert answer(bare, request("step", step_params(nozzle)))["ok"] is True
+    assert answer(bare, step_frame(nozzle))["ok"] is True
 
 
 @pytest.mark.parametrize(
@@ -206,14 +219,35 @@ def working_set_server(nozzle, tmp_path_factory):
     server.close()
 
 
-def test_a_step_reply_has_the_librarys_field_names(bare, nozzle):
-    from dataclasses import fields
+def test_a_step_frame_and_its_reply_are_laid_out_as_documented(nozzle, tmp_path):
+    """A step frame packed by hand and its reply read by hand, byte offsets as
+    docs/service.md gives them (as a C++ client would), against the in-process tick."""
+    import struct
 
-    from dampath.result import StepResult
-
-    result = answer(bare, request("step", step_params(nozzle)))["result"]
-    library = {f.name for f in fields(StepResult)} - {"problem"}
-    assert set(result) == library | {"row_ids"}  # row_ids: the ids of duals (problem's)
+    server = Server(nozzle, "qp", None, f"ipc://{tmp_path / 'ik.ipc'}")
+    try:
+        answer(server, request("open"))
+        q = np.array(nozzle.config.start.seed)
+        xdot_d, target = nozzle.reference(0.0)
+        frame = struct.pack("<BBHIQ", 1, 4, 1, 8, 2**64 - 1)
+        frame += struct.pack("<8d6dd16d", *q, *xdot_d, nozzle.dt, *target.ravel())
+        reply = server.handle(b"peer", frame)
+        here = make_solver(nozzle, "qp").step(q, xdot_d, nozzle.dt, target)
+    finally:
+        server.close()
+    kind, version, status, n, ident, a, k, t, m = struct.unpack_from("<BBHIQIIII", reply)
+    assert (kind, version, n, ident, t, m) == (2, 4, 8, 2**64 - 1, 6, 7)
+    assert [s.value for s in wire.STATUSES][status] == here.status
+    floats = struct.unpack_from(f"<{n + a + k + t + 1 + m}d", reply, 32)
+    ints = struct.unpack_from(f"<{a + k}q", reply, 32 + 8 * len(floats))
+    names = reply[32 + 8 * (len(floats) + len(ints)) :].split(b"\0")
+    assert floats[:n] == tuple(here.qdot) and floats[n : n + a] == tuple(here.multipliers)
+    assert floats[n + a : n + a + k] == tuple(here.duals)
+    assert floats[n + a + k : n + a + k + t] == tuple(here.task_duals)
+    assert floats[n + a + k + t] == here.task_residual
+    assert all(0 < s < 1 for s in floats[-m:])  # the timings (s), in wire.TIMINGS order
+    assert ints[:a] == tuple(here.active) and ints[a:] == tuple(here.problem.rows.ids)
+    assert a == len(here.active) > 0 and names == [*map(str.encode, here.active_names), b""]
 
 
 def test_info_and_fk_give_what_a_remote_client_needs_to_build_targets(nozzle, address):
@@ -373,7 +407,9 @@ def test_client_step_equals_the_in_process_step_bit_for_bit(nozzle, address):
     with serving(nozzle, address), Client(address, timeout=5) as client:
         info = client.server
         assert info["method"] == "qp" and info["backend"] == "daqp"
-        assert info["protocol"] == wire.VERSION == 3
+        assert info["protocol"] == wire.VERSION == 4
+        assert info["statuses"] == [s.value for s in wire.STATUSES]
+        assert info["timings"] == list(wire.TIMINGS)
         assert info["robot"]["joints"] == list(local.robot.joint_names)
         assert np.array_equal(info["limits"]["lower"], local.robot.limits.lower)
         assert info["rows"][:2] == ["joint1/min", "joint1/max"] and info["first_distance_id"] == 33
@@ -521,7 +557,7 @@ def _send_and_die(address: str, payload: bytes) -> None:
 def test_a_client_killed_mid_request_does_not_block_the_others(nozzle, address):
     with serving(nozzle, address) as server, Client(address, timeout=5) as other:
         other.info()
-        payload = request("step", step_params(nozzle))
+        payload = step_frame(nozzle)
         context = multiprocessing.get_context("spawn")
         for _ in range(3):
             victim = context.Process(target=_send_and_die, args=(address, payload))

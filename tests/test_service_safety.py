@@ -190,8 +190,7 @@ def test_a_gone_clients_session_ends_while_another_keeps_the_server_busy(free, a
 def test_a_tick_without_a_session_is_refused_naming_open(free, address):
     with serving(free, address):
         sock = raw(address)
-        step = {"q": wire.array(np.zeros(8)), "xdot_d": wire.array(np.zeros(6)), "dt": 1e-3}
-        reply = ask(sock, request("step", step))
+        reply = ask(sock, wire.step_request(7, np.zeros(8), np.zeros(6), 1e-3, None))
         assert reply["error"]["code"] == "no_session" and "'open'" in reply["error"]["message"]
         assert ask(sock, request("info"))["ok"] is True  # info and fk need no session
         sock.close(0)

@@ -20,6 +20,7 @@ from __future__ import annotations
 import math
 import os
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -39,7 +40,7 @@ from dampath.errors import (
     row_ids,
 )
 from dampath.protocol import array, from_array
-from dampath.result import StepResult, StepStatus
+from dampath.result import StepResult
 
 if TYPE_CHECKING:
     from dampath.distances import DistanceReport
@@ -57,9 +58,6 @@ RAISED = {
         "ConcurrencyError",
     )
 }
-#: A status by its value; a 1-d array's shape of any length.
-STATUSES = {status.value: status for status in StepStatus}
-ANY = (-1,)
 
 
 @dataclass(frozen=True)
@@ -139,29 +137,37 @@ class Client:
     def call(self, method: str, params: dict[str, Any]) -> dict[str, Any]:
         """One request and its reply's ``result`` (the session opened first when the
         method needs one); an error reply raises."""
+        return self._in_session(method, lambda ident: protocol.request(method, params, ident))
+
+    def _in_session(self, method: str, encode: Callable[[int], bytes]) -> Any:
+        """:meth:`_call`, the session opened first when ``method`` needs one, and opened
+        again (the request sent again) if the server lost it."""
         if method in protocol.SESSION_METHODS and self.session is None:
             self.open()
         try:
-            return self._call(method, params, self.timeout)
+            return self._call(method, encode, self.timeout)
         except ServiceError as exc:
             if exc.code != "no_session":
                 raise
         self.session = None  # the server lost it (restarted, or we were gone too long)
         self.open()
-        return self._call(method, params, self.timeout)
+        return self._call(method, encode, self.timeout)
 
     def open(self) -> int:
         """Open this client's session (the server builds its solver), waiting at most
         ``connect_timeout``; its number. Called by the first call that needs it."""
-        reply = self._call("open", {}, self.connect_timeout)
+        encode = lambda ident: protocol.request("open", {}, ident)  # noqa: E731
+        reply = self._call("open", encode, self.connect_timeout)
         self.session = int(reply["session"])
         self.opened += bool(reply["created"])
         return self.session
 
-    def _call(self, method: str, params: dict[str, Any], timeout: float) -> dict[str, Any]:
+    def _call(self, method: str, encode: Callable[[int], bytes], timeout: float) -> Any:
+        """Send ``encode(id)`` and wait for the reply of that id: a map's ``result``, or a
+        step reply's :class:`RemoteResult`; an error reply raises."""
         self._ident += 1
         ident, deadline = self._ident, time.monotonic() + timeout
-        frames = [b"", protocol.request(method, params, ident)]
+        frames = [b"", encode(ident)]
         try:
             self._socket.send_multipart(frames, zmq.NOBLOCK)
         except zmq.Again:  # not connected (yet): IMMEDIATE queues nothing until then
@@ -171,8 +177,16 @@ class Client:
             deadline = time.monotonic() + timeout
             self._socket.send_multipart(frames)
         while True:
+            payload = self._receive(deadline, method, timeout)[-1]
             try:
-                message = protocol.unpack(self._receive(deadline, method, timeout)[-1])
+                if payload[:1] == protocol.STEP_REPLY:
+                    got, fields = protocol.parse_step_reply(payload)
+                    if got == ident:
+                        self._answered = True
+                        return RemoteResult(*fields)
+                    message = None
+                else:
+                    message = protocol.unpack(payload)
             except protocol.ProtocolError:  # not a reply of this protocol: not ours
                 message = None
             if isinstance(message, dict) and message.get("id") == ident:
@@ -215,16 +229,22 @@ class Client:
     def server(self) -> dict[str, Any]:
         """The server's ``info``, asked once (within ``connect_timeout``)."""
         if self._info is None:
-            self._info = self._decode_info(self._call("info", {}, self.connect_timeout))
+            encode = lambda ident: protocol.request("info", {}, ident)  # noqa: E731
+            self._info = self._decode_info(self._call("info", encode, self.connect_timeout))
             self._n = len(self._info["robot"]["joints"])
         return self._info
 
     def info(self) -> dict[str, Any]:
         """The ``info`` reply (docs/service.md), arrays as numpy arrays."""
-        return self._decode_info(self._call("info", {}, self.timeout))
+        return self._decode_info(self.call("info", {}))
 
     @staticmethod
     def _decode_info(info: dict[str, Any]) -> dict[str, Any]:
+        if info.get("protocol") != protocol.VERSION:
+            raise ServiceError(
+                f"the server speaks protocol {info.get('protocol')!r}; this client "
+                f"{protocol.VERSION}: update the one that is older"
+            )
         try:
             n = len(info["robot"]["joints"])
             limits = info["limits"]
@@ -247,33 +267,13 @@ class Client:
 
     def step(self, q: object, xdot_d: object, dt: object, target: object = None) -> RemoteResult:
         """One tick, as :meth:`dampath.IKSolver.step`: ``q`` (n,), ``xdot_d`` (6,), ``dt``
-        (s), optional ``target`` (4x4, world: :meth:`fk`)."""
-        params = {
-            "q": array(as_vector("q", q, self.n)),
-            "xdot_d": array(as_twist(xdot_d)),
-            "dt": as_period(dt),
-        }
+        (s), optional ``target`` (4x4, world: :meth:`fk`). Sent as a step frame."""
+        q, xdot_d, dt = as_vector("q", q, self.n), as_twist(xdot_d), as_period(dt)
         if target is not None:
-            params["target"] = array(as_pose("target", target))
-        r = self.call("step", params)
-        try:
-            return RemoteResult(
-                from_array("qdot", r["qdot"], ANY),
-                from_array("active", r["active"], ANY, "i8"),
-                tuple(r["active_names"]),
-                from_array("multipliers", r["multipliers"], ANY),
-                STATUSES[r["status"]],
-                float(r["task_residual"]),
-                None,
-                from_array("duals", r["duals"], ANY),
-                from_array("task_duals", r["task_duals"], ANY),
-                dict(r["timings"]),
-                from_array("row_ids", r["row_ids"], ANY, "i8"),
-            )
-        except (KeyError, TypeError, ValueError, protocol.ProtocolError) as exc:
-            raise ServiceError(
-                f"a step reply that is not protocol {protocol.VERSION}: {exc}"
-            ) from None
+            target = as_pose("target", target)
+        return self._in_session(
+            "step", lambda ident: protocol.step_request(ident, q, xdot_d, dt, target)
+        )
 
     def reset(self, working_set: object = ()) -> None:
         """Start this client's next tick from the rows ``working_set`` (ids): W(0)."""

@@ -1,13 +1,19 @@
-"""The IK service's wire format (docs/service.md): msgpack maps, arrays as the bytes of
-their elements. No pickle, ever. Transport-free: :mod:`dampath.service` and
+"""The IK service's wire format (docs/service.md): step frames for the tick, msgpack maps
+for the rest. No pickle, ever. Transport-free: :mod:`dampath.service` and
 :mod:`dampath.client` move these bytes over ZeroMQ; both find the default address here.
 
-A request is ``{"v": 3, "id": <uint>, "method": <str>, "params": <map>}``; its reply is
-``{"v": 3, "id": <the request's>, "ok": true, "result": <map>}`` or
-``{"v": 3, "id": <the request's, or nil>, "ok": false, "error": {"code", "type",
-"message"}}``. An array is a bin of its elements, little-endian, 8 bytes each, in C order;
-its dtype (float64 unless the field is int64) and its shape are the field's, as
-docs/service.md gives them, so a message carries no dtype or shape of its own.
+The tick, the one request a controller sends at its rate, is a **step frame**: a 16-byte
+header (``STEP_HEAD``) and then float64s at fixed places; its reply is a step-reply frame
+(``REPLY_HEAD``, then float64s, int64s and the active rows' names). The first byte tells a
+frame (1: a step, 2: its reply) from a msgpack map (0x80 to 0x8f, 0xde, 0xdf).
+
+Every other request is ``{"v": 4, "id": <uint>, "method": <str>, "params": <map>}``; its
+reply is ``{"v": 4, "id": <the request's>, "ok": true, "result": <map>}`` or
+``{"v": 4, "id": <the request's, or nil>, "ok": false, "error": {"code", "type",
+"message"}}``; an error reply to a step frame is such a map too. An array is a bin of its
+elements, little-endian, 8 bytes each, in C order; its dtype (float64 unless the field is
+int64) and its shape are the field's, as docs/service.md gives them, so a message carries
+no dtype or shape of its own.
 """
 
 from __future__ import annotations
@@ -15,23 +21,30 @@ from __future__ import annotations
 import math
 import os
 import stat
+import struct
 import sys
 import tempfile
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import msgpack
 import numpy as np
 
+from dampath import kernels
 from dampath.errors import DampathError, ServiceError
+from dampath.result import StepStatus
 
-#: The protocol's version, ``v`` of every message: the int 3 (2 sent arrays as maps of
-#: dtype, shape and data; 1 had other reply fields).
-VERSION = 3
+if TYPE_CHECKING:
+    from dampath.result import StepResult
+
+#: The protocol's version, ``v`` of every map and byte 1 of every frame: the int 4 (3
+#: sent the step as a msgpack map; 2 sent arrays as maps of dtype, shape and data; 1 had
+#: other reply fields).
+VERSION = 4
 #: Bytes: a larger request gets the error ``too_large`` and is not read.
 MAX_REQUEST = 1 << 20
 #: The requests a server answers; those of ``SESSION_METHODS`` need an ``open`` session.
-METHODS = ("info", "open", "step", "reset", "distances", "fk")
+METHODS = ("info", "open", "step", "reset", "distances", "fk")  # step: as a frame
 SESSION_METHODS = frozenset({"step", "reset", "distances"})
 F8, I8 = np.dtype("<f8"), np.dtype("<i8")
 #: The dtypes of arrays on the wire, by the names the docs give them.
@@ -96,11 +109,100 @@ def _array_error(field: str, value: object, shape: tuple[int, ...], dtype: str) 
     return ProtocolError("bad_field", f"field {field!r}: {text}")
 
 
-def number(field: str, value: object) -> float:
-    """A finite float (an int is taken too)."""
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        raise ProtocolError("bad_field", f"field {field!r} must be a finite number, got {value!r}")
-    return float(value)
+#: The first byte of a step frame, and of its reply (never a msgpack map's first byte).
+STEP, STEP_REPLY = b"\x01", b"\x02"
+#: A step frame's header: kind (1), version, flags (bit 0, ``TARGET``: a target follows),
+#: n (the joints) and id; then float64s: q (n), xdot_d (6), dt, and the target (16, the
+#: 4x4 pose row by row) when flagged.
+STEP_HEAD = struct.Struct("<BBHIQ")
+TARGET = 1
+#: A step reply's header: kind (2), version, status (its index in ``STATUSES``), n and the
+#: request's id, then the counts a (active rows), k (all rows), t (task rows) and m
+#: (timings); then float64s: qdot (n), multipliers (a), duals (k), task_duals (t),
+#: task_residual, timings (m, in ``TIMINGS`` order); int64s: active (a), row_ids (k); then
+#: the active rows' names, UTF-8, each followed by a NUL byte.
+REPLY_HEAD = struct.Struct("<BBHIQIIII")
+#: A tick's statuses by their code in a step reply.
+STATUSES = tuple(StepStatus)
+CODES = {status: code for code, status in enumerate(STATUSES)}
+#: A step reply's timings (s), in their order: the tick's phases, their sum, and the
+#: whole in-process call as the server timed it.
+TIMINGS = ("kinematics", "distances", "objective", "assembly", "solve", "total", "call")
+
+
+def step_request(
+    ident: int, q: np.ndarray, xdot_d: np.ndarray, dt: float, target: np.ndarray | None
+) -> bytes:
+    """A step frame; ``q`` (n,), ``xdot_d`` (6,), ``target`` (4, 4) or None, as checked
+    (:func:`dampath.errors.as_vector`, ``as_pose``), ``dt`` a float (s)."""
+    if target is None:
+        head = STEP_HEAD.pack(STEP[0], VERSION, 0, len(q), ident)
+        return kernels.to_wire((head, q, xdot_d, dt))
+    head = STEP_HEAD.pack(STEP[0], VERSION, TARGET, len(q), ident)
+    return kernels.to_wire((head, q, xdot_d, dt, target))
+
+
+def parse_step(payload: bytes, n: int) -> tuple[int, np.ndarray, np.ndarray, float, Any]:
+    """``(id, q, xdot_d, dt, target or None)`` of a step frame for a robot of ``n`` joints
+    (the library checks their values), or ProtocolError naming what is wrong (its ``id``
+    in ``.ident`` once read)."""
+    read = kernels.read_step(payload, VERSION, n)
+    if read is not None:
+        return read
+    size = len(payload)
+    if size < STEP_HEAD.size:
+        raise ProtocolError("malformed", f"a step frame of {size} bytes: its header is 16")
+    _, version, flags, joints, ident = STEP_HEAD.unpack_from(payload)
+    want = STEP_HEAD.size + 8 * (n + 7 + 16 * (flags & TARGET))
+    error = ProtocolError(*_step_fault(version, flags, joints, n, size, want))
+    error.ident = ident
+    raise error
+
+
+def _step_fault(version: int, flags: int, joints: int, n: int, size: int, want: int):
+    """The code and message of a step frame's header that :func:`parse_step` refused."""
+    if version != VERSION:
+        return "version", f"step frame of protocol version {version}; this server speaks {VERSION}"
+    if flags & ~TARGET:
+        return "bad_field", f"step frame flags {flags:#x}: only bit 0 (a target follows) is defined"
+    if joints != n:
+        return (
+            "bad_field",
+            f"field 'q': the frame gives n = {joints}; this robot has {n} joints",
+        )
+    target = " with a target" if flags else " without a target"
+    return "bad_field", f"a step frame of n = {n}{target} is {want} bytes, got {size}"
+
+
+def step_reply(ident: int, result: StepResult, row_ids: np.ndarray) -> bytes:
+    """A step reply's bytes: ``result`` (its ``timings`` holding every one of ``TIMINGS``)
+    and the ids of its ``duals``."""
+    timings, names = result.timings, result.active_names
+    head = REPLY_HEAD.pack(
+        STEP_REPLY[0],
+        VERSION,
+        CODES[result.status],
+        len(result.qdot),
+        ident,
+        len(names),
+        len(row_ids),
+        len(result.task_duals),
+        len(TIMINGS),
+    )
+    text = ("\0".join(names) + "\0").encode() if names else b""
+    floats = (result.qdot, result.multipliers, result.duals, result.task_duals)
+    tail = (float(result.task_residual), *[timings[name] for name in TIMINGS])
+    return kernels.to_wire((head, *floats, *tail, result.active, row_ids, text))
+
+
+def parse_step_reply(payload: bytes) -> tuple[int, tuple]:
+    """``(id, fields)`` of a step reply: ``fields`` those of a
+    :class:`~dampath.client.RemoteResult` in its order (``problem`` None); ProtocolError
+    if it is not one."""
+    read = kernels.read_reply(payload, VERSION, TIMINGS, STATUSES)
+    if read is None:
+        raise ProtocolError("malformed", f"not a step reply of protocol {VERSION}")
+    return read
 
 
 def pack(message: dict[str, Any]) -> bytes:
@@ -154,6 +256,10 @@ def parse_request(payload: bytes) -> tuple[object, str, dict[str, Any]]:
         if method not in METHODS:
             raise ProtocolError(
                 "unknown_method", f"unknown method {method!r}; known: {', '.join(METHODS)}"
+            )
+        if method == "step":
+            raise ProtocolError(
+                "malformed", "a step is sent as a step frame, not a map (docs/service.md, step)"
             )
         if not isinstance(params, dict):
             raise ProtocolError(

@@ -38,15 +38,13 @@ import zmq
 import dampath
 from dampath import errors, protocol
 from dampath.errors import DampathError, InputError, ServiceError
-from dampath.protocol import ProtocolError, array, from_array, number
+from dampath.protocol import ProtocolError, array, from_array
 from dampath.realtime import gc_paused
 from dampath.scenario import Scenario, make_solver
 from dampath.solver import IKSolver
 
 #: Bytes: ZeroMQ drops a connection that sends a larger message, unread.
 HARD_LIMIT = 16 << 20
-#: The fields a ``step`` takes.
-STEP_FIELDS = frozenset({"q", "xdot_d", "dt", "target"})
 #: The most ids a ``reset`` takes.
 MAX_IDS = protocol.MAX_ELEMENTS
 #: Seconds between two looks for sessions whose grace is over, while requests come in.
@@ -205,6 +203,9 @@ class Server:
         self.requests += 1
         ident: object = None
         try:
+            if payload[:1] == protocol.STEP:  # the tick: a frame, not a map
+                ident, q, xdot_d, dt, target = protocol.parse_step(payload, self.n)
+                return _step(self._session(peer).solver, ident, q, xdot_d, dt, target)
             ident, method, params = protocol.parse_request(payload)
             if method == "open":
                 result = self.open(peer)
@@ -359,6 +360,8 @@ def describe(scenario: Scenario, solver: IKSolver) -> dict[str, Any]:
         "rate_hz": float(scenario.config.rate_hz),
         "dt": scenario.dt,
         "max_request": protocol.MAX_REQUEST,
+        "statuses": [status.value for status in protocol.STATUSES],
+        "timings": list(protocol.TIMINGS),
         "robot": {
             "name": robot.name,
             "joints": list(robot.joint_names),
@@ -386,34 +389,14 @@ def _info(server: Server, solver: IKSolver, params: dict) -> dict:
     return {**server.info, "clients": server.live(), "requests": server.requests}
 
 
-def _step(server: Server, solver: IKSolver, params: dict) -> dict:
-    if len(params) > 3 and not STEP_FIELDS.issuperset(params):
-        raise ProtocolError("bad_field", f"unknown step fields {sorted(set(params) - STEP_FIELDS)}")
-    try:  # views of the message's bytes: the library takes read-only arrays as they are
-        q = from_array("q", params["q"], (server.n,), copy=False)
-        xdot_d = from_array("xdot_d", params["xdot_d"], (6,), copy=False)
-        dt = number("dt", params["dt"])
-    except KeyError as missing:
-        raise ProtocolError("bad_field", f"field {missing} is missing") from None
-    target = params.get("target")
-    if target is not None:
-        target = from_array("target", target, (4, 4), copy=False)
+def _step(
+    solver: IKSolver, ident: int, q: np.ndarray, xdot_d: np.ndarray, dt: float, target: Any
+) -> bytes:
+    """The step reply to a step frame: the in-process call, timed (``call``)."""
     began = time.perf_counter()
     result = solver.step(q, xdot_d, dt, target)
-    timings = result.timings
-    timings["call"] = time.perf_counter() - began  # the in-process call, as the server made it
-    return {
-        "qdot": array(result.qdot),
-        "active": array(result.active),
-        "active_names": result.active_names,
-        "multipliers": array(result.multipliers),
-        "status": result.status.value,
-        "task_residual": result.task_residual,
-        "duals": array(result.duals),
-        "task_duals": array(result.task_duals),
-        "row_ids": array(result.problem.rows.ids),
-        "timings": timings,
-    }
+    result.timings["call"] = time.perf_counter() - began  # as the server made the call
+    return protocol.step_reply(ident, result, result.problem.rows.ids)
 
 
 def _reset(server: Server, solver: IKSolver, params: dict) -> dict:
@@ -459,7 +442,6 @@ def _field(params: dict, name: str) -> Any:
 
 HANDLERS: dict[str, Callable[[Server, IKSolver, dict], dict]] = {
     "info": _info,
-    "step": _step,
     "reset": _reset,
     "distances": _distances,
     "fk": _fk,

@@ -1,8 +1,8 @@
 """The tick's numeric kernels: the joints' poses, point, contact and frame rows, the terms
 of eq. (17), the coherence bound, the broad phase's looks, the summary of a measurement,
 the limits' rows, DAQP's rows and DAQP itself, the working set's KKT solve, the checks of
-inputs and answers: every per-tick loop and every small array operation a tick makes, so
-that a tick is a few dozen calls into compiled code.
+inputs and answers, the bytes of the service's step frames: every per-tick loop and every
+small array operation a tick makes, so that a tick is a few dozen calls into compiled code.
 
 ``NATIVE`` says which implementation runs: the compiled one (``_native``, built with the
 package) or the numpy reference (``reference``), which is the specification the native one
@@ -58,6 +58,9 @@ frame_jacobian = implementation.frame_jacobian
 stack_rows = implementation.stack_rows
 distance_rows = implementation.distance_rows
 daqp_rows = implementation.daqp_rows
+to_wire = implementation.to_wire
+read_reply = implementation.read_reply
+read_step = implementation.read_step
 
 __all__ = [
     "NATIVE",
@@ -89,9 +92,12 @@ __all__ = [
     "pose_error",
     "pose_task",
     "potential",
+    "read_reply",
+    "read_step",
     "reference",
     "residual_norm",
     "stack_rows",
     "summary",
+    "to_wire",
     "violations",
 ]

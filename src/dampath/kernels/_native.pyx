@@ -7,11 +7,19 @@ memoryview costs ~120 ns to take from a numpy array, a pointer ~5 ns (measured: 
 0.88 us against 0.06 us), and a tick passes some eighty arrays. ``pose_fault`` keeps
 memoryviews (one 4x4 pose)."""
 
+import sys
+
 import numpy as np
 
 cimport numpy as cnp
+from cpython.bytes cimport (PyBytes_AS_STRING, PyBytes_CheckExact, PyBytes_FromStringAndSize,
+                            PyBytes_GET_SIZE)
+from cpython.float cimport PyFloat_AS_DOUBLE, PyFloat_Check
+from cpython.ref cimport Py_INCREF
+from cpython.tuple cimport PyTuple_New, PyTuple_SET_ITEM
 from libc.math cimport INFINITY, NAN, M_PI, acos, atan2, pow, sin, sqrt
 from libc.stdint cimport int64_t
+from libc.string cimport memcpy
 
 cnp.import_array()
 
@@ -1494,3 +1502,141 @@ cdef cnp.ndarray _chosen(const unsigned char* mask, Py_ssize_t count):
             chosen[n] = c
             n += 1
     return out
+
+
+# -- the service's wire ------------------------------------------------------------------------
+
+cdef bint _LITTLE = sys.byteorder == "little"
+
+
+def to_wire(tuple parts):
+    if not _LITTLE:
+        from dampath.kernels import reference
+        return reference.to_wire(parts)
+    cdef list items = []
+    cdef Py_ssize_t size = 0, i
+    cdef object part
+    cdef cnp.ndarray x
+    for part in parts:  # what each part is, and the bytes in all
+        if PyBytes_CheckExact(part):
+            size += PyBytes_GET_SIZE(part)
+        elif PyFloat_Check(part):
+            size += 8
+        else:
+            if not (cnp.PyArray_Check(part) and cnp.PyArray_ISCARRAY_RO(<cnp.ndarray>part)
+                    and cnp.PyArray_ISNOTSWAPPED(<cnp.ndarray>part)
+                    and (cnp.PyArray_TYPE(<cnp.ndarray>part) == cnp.NPY_DOUBLE
+                         or cnp.PyArray_TYPE(<cnp.ndarray>part) == cnp.NPY_INT64)):
+                integer = np.asarray(part).dtype.kind in "iub"  # then int64, else float64
+                part = np.ascontiguousarray(part, np.int64 if integer else np.float64)
+            size += cnp.PyArray_NBYTES(<cnp.ndarray>part)
+        items.append(part)
+    out = PyBytes_FromStringAndSize(NULL, size)
+    cdef char* at = PyBytes_AS_STRING(out)
+    cdef double value
+    for part in items:
+        if PyBytes_CheckExact(part):
+            memcpy(at, PyBytes_AS_STRING(part), PyBytes_GET_SIZE(part))
+            at += PyBytes_GET_SIZE(part)
+        elif PyFloat_Check(part):
+            value = PyFloat_AS_DOUBLE(part)
+            memcpy(at, &value, 8)
+            at += 8
+        else:
+            x = <cnp.ndarray>part
+            memcpy(at, cnp.PyArray_DATA(x), cnp.PyArray_NBYTES(x))
+            at += cnp.PyArray_NBYTES(x)
+    return out
+
+
+ctypedef struct ReplyHead:  # a step reply's 32 bytes (dampath.protocol.REPLY_HEAD)
+    unsigned char kind, version
+    unsigned short status
+    unsigned int n
+    unsigned long long ident
+    unsigned int a, k, t, m
+
+
+cdef inline cnp.ndarray _read(const char** at, int kind, Py_ssize_t count):
+    """A fresh array of ``count`` 8-byte items from ``at``, which moves past them."""
+    cdef cnp.ndarray out = _new(kind, count)
+    memcpy(cnp.PyArray_DATA(out), at[0], 8 * count)
+    at[0] += 8 * count
+    return out
+
+
+def read_reply(bytes payload, int version, tuple timings, tuple statuses):
+    if not _LITTLE:
+        from dampath.kernels import reference
+        return reference.read_reply(payload, version, timings, statuses)
+    cdef Py_ssize_t size = PyBytes_GET_SIZE(payload), i
+    cdef ReplyHead head
+    if size < <Py_ssize_t>sizeof(ReplyHead):
+        return None
+    cdef const char* at = PyBytes_AS_STRING(payload)
+    memcpy(&head, at, sizeof(ReplyHead))
+    cdef Py_ssize_t floats = <Py_ssize_t>head.n + head.a + head.k + head.t + 1 + head.m
+    cdef Py_ssize_t end = sizeof(ReplyHead) + 8 * (floats + <Py_ssize_t>head.a + head.k)
+    if (head.version != version or head.m != len(timings) or head.status >= len(statuses)
+            or size < end):
+        return None
+    try:
+        names = tuple(payload[end:].decode().split("\0")[:-1])
+    except UnicodeDecodeError:
+        return None
+    if len(names) != head.a:
+        return None
+    at += sizeof(ReplyHead)
+    qdot = _read(&at, cnp.NPY_DOUBLE, head.n)
+    multipliers = _read(&at, cnp.NPY_DOUBLE, head.a)
+    duals = _read(&at, cnp.NPY_DOUBLE, head.k)
+    task_duals = _read(&at, cnp.NPY_DOUBLE, head.t)
+    cdef double value
+    memcpy(&value, at, 8)
+    residual = value
+    times = {}
+    for i in range(head.m):
+        at += 8
+        memcpy(&value, at, 8)
+        times[timings[i]] = value
+    at += 8
+    active = _read(&at, cnp.NPY_INT64, head.a)
+    row_ids = _read(&at, cnp.NPY_INT64, head.k)
+    fields = (qdot, active, names, multipliers, statuses[head.status], residual, None, duals,
+              task_duals, times, row_ids)
+    return head.ident, fields
+
+
+ctypedef struct StepHead:  # a step frame's 16 bytes (dampath.protocol.STEP_HEAD)
+    unsigned char kind, version
+    unsigned short flags
+    unsigned int n
+    unsigned long long ident
+
+
+def read_step(bytes payload, int version, Py_ssize_t n):
+    if not _LITTLE:
+        from dampath.kernels import reference
+        return reference.read_step(payload, version, n)
+    cdef StepHead head
+    cdef Py_ssize_t size = PyBytes_GET_SIZE(payload)
+    if size < <Py_ssize_t>sizeof(StepHead):
+        return None
+    cdef const char* at = PyBytes_AS_STRING(payload)
+    memcpy(&head, at, sizeof(StepHead))
+    cdef bint flagged = head.flags == 1
+    if (head.version != version or head.flags > 1 or head.n != n
+            or size != <Py_ssize_t>sizeof(StepHead) + 8 * (n + 7 + 16 * flagged)):
+        return None
+    at += sizeof(StepHead)
+    q = _read(&at, cnp.NPY_DOUBLE, n)
+    xdot_d = _read(&at, cnp.NPY_DOUBLE, 6)
+    cdef double dt
+    memcpy(&dt, at, 8)
+    at += 8
+    cdef cnp.ndarray target
+    if not flagged:
+        return head.ident, q, xdot_d, dt, None
+    target = _new(cnp.NPY_DOUBLE, 4, 4)
+    memcpy(cnp.PyArray_DATA(target), at, 128)
+    return head.ident, q, xdot_d, dt, target

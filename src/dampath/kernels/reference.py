@@ -4,6 +4,8 @@ built. Same signatures, same results (to rounding)."""
 
 from __future__ import annotations
 
+import struct
+
 import numpy as np
 import pinocchio as pin
 
@@ -773,3 +775,78 @@ def settle(
     keep[groups[near]] = True
     candidates[active[keep[group] & (values <= d_min[group] + band + margin)]] = True
     return near
+
+
+def to_wire(parts: tuple) -> bytes:
+    """The bytes of ``parts`` one after the other, as the service sends them: a ``bytes``
+    as it is, a float as its float64, an array of floats (or of integers) as its elements
+    in C order as float64 (int64); numbers little-endian."""
+    out = []
+    for part in parts:
+        if isinstance(part, bytes):
+            out.append(part)
+        elif isinstance(part, float):
+            out.append(np.float64(part).astype("<f8").tobytes())
+        else:
+            values = np.asarray(part)
+            dtype = "<i8" if values.dtype.kind in "iub" else "<f8"
+            out.append(np.ascontiguousarray(values, dtype=dtype).tobytes())
+    return b"".join(out)
+
+
+def from_wire(payload: bytes, offset: int, sizes: tuple, integer: bool) -> tuple:
+    """Fresh writable 1-d arrays of ``sizes`` elements each, read one after the other from
+    the little-endian float64s (int64s if ``integer``) of ``payload`` from byte
+    ``offset``; ValueError if ``payload`` is too short."""
+    total = sum(sizes)
+    if offset < 0 or offset + 8 * total > len(payload):
+        raise ValueError(f"from_wire: {total} values from byte {offset} of {len(payload)}")
+    wire = np.dtype("<i8" if integer else "<f8")
+    values = np.frombuffer(payload, wire, total, offset).astype(wire.newbyteorder("="))
+    return tuple(np.split(values, np.cumsum(sizes)[:-1]))
+
+
+#: A step reply's header (:data:`dampath.protocol.REPLY_HEAD`, which writes it).
+_REPLY_HEAD = struct.Struct("<BBHIQIIII")
+
+
+def read_reply(payload: bytes, version: int, timings: tuple, statuses: tuple) -> tuple | None:
+    """``(id, fields)`` of a step reply (docs/service.md; written by
+    :func:`dampath.protocol.step_reply`) of protocol ``version``, ``fields`` those of a
+    ``RemoteResult`` in its order: fresh arrays, ``statuses[code]``, ``timings`` by these
+    names; None if ``payload`` is no such reply."""
+    try:
+        _, found, status, n, ident, a, k, t, m = _REPLY_HEAD.unpack_from(payload)
+        at = _REPLY_HEAD.size + 8 * (n + a + k + t + 1 + m)  # the int64s
+        names = payload[at + 8 * (a + k) :].decode().split("\0")[:-1]
+    except (struct.error, UnicodeDecodeError):
+        return None
+    if (found, m, len(names)) != (version, len(timings), a) or status >= len(statuses):
+        return None
+    if len(payload) < at + 8 * (a + k):
+        return None
+    floats = from_wire(payload, _REPLY_HEAD.size, (n, a, k, t, 1 + m), False)
+    qdot, multipliers, duals, task_duals, tail = floats
+    active, row_ids = from_wire(payload, at, (a, k), True)
+    residual, *values = tail.tolist()
+    times = dict(zip(timings, values, strict=True))
+    fields = (qdot, active, tuple(names), multipliers, statuses[status], residual, None)
+    return ident, (*fields, duals, task_duals, times, row_ids)
+
+
+#: A step frame's header (:data:`dampath.protocol.STEP_HEAD`, which writes it).
+_STEP_HEAD = struct.Struct("<BBHIQ")
+
+
+def read_step(payload: bytes, version: int, n: int) -> tuple | None:
+    """``(id, q, xdot_d, dt, target or None)`` of a step frame (docs/service.md; written by
+    :func:`dampath.protocol.step_request`) of protocol ``version`` for ``n`` joints: fresh
+    arrays (n,), (6,), (4, 4) and a float; None if ``payload`` is no such frame."""
+    if len(payload) < _STEP_HEAD.size:
+        return None
+    _, found, flags, joints, ident = _STEP_HEAD.unpack_from(payload)
+    size = _STEP_HEAD.size + 8 * (n + 7 + 16 * (flags & 1))
+    if found != version or flags & ~1 or joints != n or len(payload) != size:
+        return None
+    q, xdot_d, dt, target = from_wire(payload, _STEP_HEAD.size, (n, 6, 1, 16 * flags), False)
+    return ident, q, xdot_d, dt.item(), target.reshape(4, 4) if flags else None
