@@ -11,6 +11,7 @@ Run: ``python examples/free_space_loop.py``
 import numpy as np
 
 import dampath
+from dampath.task import pose_error
 
 robot = dampath.kaerot()
 ik = dampath.VelocityIK(robot)  # no scene: the world is the robot's base frame
@@ -29,7 +30,7 @@ for k in range(int(period / dt)):
     result = ik.step(q, xdot, dt, target=target)
     q = q + dt * result.qdot
     touched |= set(result.active_names)
-    worst = max(worst, float(np.linalg.norm(dampath.pose_error(ik.fk(q), target)[:3])))
+    worst = max(worst, float(np.linalg.norm(pose_error(ik.fk(q), target)[:3])))
 
 print(f"{k + 1} ticks at {1 / dt:.0f} Hz; worst tool position error {worst * 1e3:.3f} mm")
 print(f"rows active at some tick: {sorted(touched) or 'none'}")

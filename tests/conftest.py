@@ -14,6 +14,9 @@ import pytest
 import yaml
 
 import dampath
+from dampath.distances import DistanceEngine
+from dampath.robots import KaerotOptions
+from dampath.scenario import Scenario
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 
@@ -70,7 +73,7 @@ def kaerot() -> dampath.Robot:
 def unbounded_kaerot() -> dampath.Robot:
     """The KAEROT with velocity limits of 100 rad/s and m/s: for the closed forms of
     eqs. (12)-(14), which the velocity rows would otherwise join."""
-    return dampath.kaerot(dampath.KaerotOptions(joint_speed=(100.0,) * 7, platform_speed=100.0))
+    return dampath.kaerot(KaerotOptions(joint_speed=(100.0,) * 7, platform_speed=100.0))
 
 
 @pytest.fixture
@@ -84,8 +87,8 @@ def scene() -> dampath.Scene:
 
 
 @pytest.fixture(scope="session")
-def engine(scene, kaerot) -> dampath.DistanceEngine:
-    return dampath.DistanceEngine(kaerot.placed(scene.base_pose), scene)
+def engine(scene, kaerot) -> DistanceEngine:
+    return DistanceEngine(kaerot.placed(scene.base_pose), scene)
 
 
 def probe_robot(position: np.ndarray, radius: float) -> dampath.Robot:
@@ -174,7 +177,7 @@ def panda_urdf() -> tuple[str, str]:
 def exact_engine(robot, scene, **options):
     """A distance engine that measures every monitored pair exactly at every call: the
     reference of the tests (a detection distance beyond any reach, no coherence)."""
-    return dampath.DistanceEngine(robot, scene, detection_distance=10.0, coherent=False, **options)
+    return DistanceEngine(robot, scene, detection_distance=10.0, coherent=False, **options)
 
 
 def contact_of(report, name: str) -> int:
@@ -221,8 +224,9 @@ def ticks_in_a_process(
     """The demo path's first ``ticks`` ticks of ``method`` from START, in a fresh process
     with the environment ``variable=value``: per tick [qdot, active names]; and the class of
     the narrow phase it ran."""
-    scenario = dampath.Scenario.from_yaml(CONFIGS / "nozzle_dam.yaml")
-    from dampath.scenario import make_solver, optimal_start
+    scenario = Scenario.from_yaml(CONFIGS / "nozzle_dam.yaml")
+    from dampath.scenario import make_solver
+    from dampath.start import optimal_start
 
     start = optimal_start(
         scenario, make_solver(scenario, "qp"), make_solver(scenario, "working-set")

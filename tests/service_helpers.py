@@ -26,7 +26,7 @@ def serving(
     scenario: Scenario, address: str | None, method: str = "qp", poll: float = 0.01, **options
 ) -> Iterator[Server]:
     """A server answering in a thread of this process (idle for ``poll`` s at most)."""
-    server = Server(scenario, method, None, address, **options)
+    server = server_of(scenario, method, address, **options)
     stop = threading.Event()
     thread = threading.Thread(target=server.serve, args=(stop.is_set, poll), daemon=True)
     thread.start()
@@ -36,6 +36,14 @@ def serving(
         stop.set()
         thread.join(10)
         server.close()
+
+
+def server_of(scenario: Scenario, method: str, address: str | None, **options) -> Server:
+    """The service of ``scenario``'s robot, scene and IK settings, as ``dampath serve``
+    builds it."""
+    robot, scene, config = scenario.robot, scenario.scene, scenario.ik_config
+    name, rate = scenario.source.name, scenario.config.rate_hz
+    return Server(robot, scene, config, method, None, address, name=name, rate_hz=rate, **options)
 
 
 def start_serving(config: Path, address: str, *extra: str) -> subprocess.Popen:

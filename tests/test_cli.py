@@ -15,6 +15,8 @@ import yaml
 import dampath
 from conftest import CONFIGS
 from dampath.cli import main
+from dampath.robots import to_urdf
+from dampath.scenario import Scenario
 
 
 def run_cli(capsys, *argv: str) -> tuple[int, str, str]:
@@ -45,7 +47,7 @@ def test_robot_urdf_prints_a_loadable_model(capsys, tmp_path):
 
 def test_urdf_robot_info_needs_tool_frame_and_reports_one_line(capsys, tmp_path):
     urdf = tmp_path / "k.urdf"
-    urdf.write_text(dampath.to_urdf(dampath.kaerot()))
+    urdf.write_text(to_urdf(dampath.kaerot()))
     code, out, err = run_cli(capsys, "robot", "info", str(urdf))
     assert code == 2 and out == ""
     assert err.count("\n") == 1 and "needs --tool-frame" in err
@@ -228,4 +230,4 @@ def test_a_payload_that_overlaps_the_arm_is_refused_with_the_pair_and_the_depth(
     assert "at robot.home: the payload 'dam_segment' held at the tool is" in err
     assert f"deep in {body} (dam_segment/{body})" in err
     with pytest.raises(dampath.ConfigError, match=rf"at start.seed: .* m deep in {body}"):
-        dampath.Scenario.from_yaml(tmp_path / "nozzle_dam.yaml")
+        Scenario.from_yaml(tmp_path / "nozzle_dam.yaml")

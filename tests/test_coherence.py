@@ -11,8 +11,10 @@ import pytest
 import dampath
 from conftest import CONFIGS, ticks_in_a_process
 from dampath import TickState
+from dampath.distances import DistanceEngine
 from dampath.distances.narrow_phase import distance_data
-from dampath.scenario import Scenario, make_solver, optimal_start
+from dampath.scenario import Scenario, make_solver
+from dampath.start import optimal_start
 
 
 def body_points(engine, rng, count=40):
@@ -94,7 +96,7 @@ def follow_the_path(ticks: int, every: int = 1):
     scenario = Scenario.from_yaml(CONFIGS / "nozzle_dam.yaml")
     qp = make_solver(scenario, "qp")
     start = optimal_start(scenario, qp, make_solver(scenario, "working-set"))
-    truth = dampath.DistanceEngine(qp.robot, scenario.scene, coherent=False)
+    truth = DistanceEngine(qp.robot, scenario.scene, coherent=False)
     q = start.q
     for k in range(ticks):
         pose, twist = scenario.path.at(k * scenario.dt)
@@ -153,8 +155,8 @@ def test_candidates_are_left_out_only_when_no_contact_and_often():
 
 def test_fast_path_equals_the_reference_at_random_states(scene, kaerot, rng):
     placed = kaerot.placed(scene.base_pose)
-    fast = dampath.DistanceEngine(placed, scene)
-    truth = dampath.DistanceEngine(placed, scene, coherent=False)
+    fast = DistanceEngine(placed, scene)
+    truth = DistanceEngine(placed, scene, coherent=False)
     q = placed.random_configuration(rng)
     for k in range(300):  # jumps of every size: from a tick's step to a new configuration
         scale = (1e-4, 1e-2, 1.0)[k % 3]

@@ -19,11 +19,11 @@ from dampath.cli import main
 from dampath.errors import ConfigError, InputError, ScenarioError
 from dampath.job import Job, JobConfig, JointPath, run_job
 from dampath.objective import Posture
+from dampath.path import ToolPath
 from dampath.planner import Planner
 from dampath.report import summarize_job
 from dampath.results import result_folder
 from dampath.robots import load_robot
-from dampath.scenario import ToolPath
 from dampath.scene import pose_from_xyz_rpy
 
 #: The tests run the jobs at 200 Hz (the files' 1 kHz is the demo's): 5x fewer ticks.

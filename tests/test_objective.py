@@ -9,6 +9,7 @@ import pytest
 import dampath
 from dampath import TickState, VelocityIK, WorkingSetIK
 from dampath.config import IKConfig, WeightConfig
+from dampath.errors import RobotModelError
 from dampath.objective import (
     EPSILON,
     InverseManipulability,
@@ -75,7 +76,7 @@ def test_payload_potential_is_the_sum_over_the_points(scene, kaerot, rng):
             for f, xyz in points
         )
         assert value == pytest.approx(expected, rel=1e-12)
-    with pytest.raises(dampath.RobotModelError, match="no frame 'elbow'"):
+    with pytest.raises(RobotModelError, match="no frame 'elbow'"):
         PayloadPotential(robot, [("elbow", (0.0, 0.0, 0.0))], centre, 1e-4)
 
 

@@ -31,3 +31,17 @@ def test_public_api_is_exported():
     for name in dampath.__all__:
         assert hasattr(dampath, name), name
     assert dampath.Limit and dampath.Objective and dampath.TickState and dampath.IKSolver
+
+
+def test_the_public_api_is_small_and_every_other_name_has_a_home():
+    """About 25 names at the top (Pink exports 11), no two a reader could confuse; the
+    names that left the top level are where their module is."""
+    assert len(set(dampath.__all__) - {"__version__"}) == 28
+    assert "Limits" not in dir(dampath) and not hasattr(dampath, "Limits")
+    from dampath.clearance import DistanceReport
+    from dampath.robots import JointBounds, kaerot
+    from dampath.scenario import Scenario
+    from dampath.task import pose_error
+
+    assert isinstance(kaerot().limits, JointBounds)
+    assert DistanceReport and Scenario and pose_error

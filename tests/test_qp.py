@@ -9,8 +9,9 @@ import qpsolvers
 
 import dampath
 from conftest import CONFIGS, exact_engine, manway_scene
-from dampath import Rows, StepStatus, VelocityIK, pose_error
+from dampath import Rows, StepStatus, VelocityIK
 from dampath.config import IKConfig
+from dampath.task import pose_error
 
 BACKENDS = [s for s in ("daqp", "proxqp", "osqp", "quadprog") if s in qpsolvers.available_solvers]
 #: KKT tolerance per backend: the active-set solvers are exact, the others iterative.

@@ -9,7 +9,8 @@ import pytest
 
 from conftest import CONFIGS
 from dampath.realtime import gc_paused
-from dampath.scenario import Scenario, make_solver, optimal_start
+from dampath.scenario import Scenario, make_solver
+from dampath.start import optimal_start
 
 
 @pytest.mark.parametrize("method", ["qp", "working-set"])

@@ -12,7 +12,9 @@ import pytest
 from conftest import CONFIGS
 from dampath.checks import judge
 from dampath.report import summarize, transitions, write
-from dampath.scenario import Run, Scenario, StartReport
+from dampath.scenario import Scenario
+from dampath.simulate import Run
+from dampath.start import StartReport
 
 
 @pytest.fixture(scope="module")

@@ -9,7 +9,14 @@ import pytest
 
 import dampath
 from conftest import dh_frames, panda_urdf, trans
-from dampath.robots import KAEROT_URDF, KaerotOptions, from_kaerot_notation, to_kaerot_notation
+from dampath.errors import RobotModelError
+from dampath.robots import (
+    KAEROT_URDF,
+    KaerotOptions,
+    from_kaerot_notation,
+    to_kaerot_notation,
+    to_urdf,
+)
 
 
 def random_qs(robot: dampath.Robot, rng: np.random.Generator, count: int) -> list[np.ndarray]:
@@ -103,7 +110,7 @@ def test_capsules_join_consecutive_joint_origins(kaerot, rng):
 
 def test_urdf_round_trip_gives_same_fk_and_shapes(kaerot, rng, tmp_path):
     path = tmp_path / "kaerot.urdf"
-    path.write_text(dampath.to_urdf(kaerot))
+    path.write_text(to_urdf(kaerot))
     loaded = dampath.Robot.from_urdf(path, tool_frame="tool", cylinders_as_capsules=True)
     assert loaded.joint_names == kaerot.joint_names
     assert np.array_equal(loaded.limits.lower, kaerot.limits.lower)
@@ -118,7 +125,7 @@ def test_urdf_round_trip_gives_same_fk_and_shapes(kaerot, rng, tmp_path):
 
 
 def test_shipped_urdf_is_generated_from_the_tables(kaerot):
-    assert KAEROT_URDF.read_text() == dampath.to_urdf(kaerot)
+    assert KAEROT_URDF.read_text() == to_urdf(kaerot)
 
 
 def test_panda_from_example_robot_data_matches_pinocchio(rng):
@@ -131,7 +138,7 @@ def test_panda_from_example_robot_data_matches_pinocchio(rng):
     ref_data = reference.createData()
     frame = reference.getFrameId("panda_hand_tcp")
     assert panda.n == reference.nq - 2 and len(panda.geometry.geometryObjects) > 0
-    with pytest.raises(dampath.RobotModelError, match="panda_finger_joint2.*mimics"):
+    with pytest.raises(RobotModelError, match="panda_finger_joint2.*mimics"):
         dampath.Robot.from_urdf(path, tool_frame="panda_hand_tcp", package_dirs=[package_dir])
     for q in random_qs(panda, rng, 50):
         pin.framesForwardKinematics(reference, ref_data, np.concatenate([q, [0.02, 0.02]]))
@@ -155,11 +162,11 @@ def test_bad_configuration_raises_input_error(kaerot, q, message):
 
 
 def test_bad_models_raise_clear_errors(tmp_path):
-    with pytest.raises(dampath.RobotModelError, match="platform_axis"):
+    with pytest.raises(RobotModelError, match="platform_axis"):
         KaerotOptions(platform_axis=(0.0, 0.0, 0.0))
-    with pytest.raises(dampath.RobotModelError, match=r"link_radius.link3 must be in \(0, 1\) m"):
+    with pytest.raises(RobotModelError, match=r"link_radius.link3 must be in \(0, 1\) m"):
         KaerotOptions(link_radius={"link3": -0.1})
-    with pytest.raises(dampath.RobotModelError, match="does not exist"):
+    with pytest.raises(RobotModelError, match="does not exist"):
         dampath.Robot.from_urdf(tmp_path / "missing.urdf", tool_frame="tool")
-    with pytest.raises(dampath.RobotModelError, match="tool_frame 'nope'"):
+    with pytest.raises(RobotModelError, match="tool_frame 'nope'"):
         dampath.Robot.from_urdf(KAEROT_URDF, tool_frame="nope")

@@ -21,13 +21,15 @@ from hypothesis import strategies as st
 
 import dampath
 from conftest import CONFIGS
-from dampath import ConfigError, DampathError, IKConfig, InputError, RobotModelError, StepStatus
-from dampath.errors import MESSAGE_LIMIT
+from dampath import ConfigError, DampathError, IKConfig, InputError, StepStatus
+from dampath.errors import MESSAGE_LIMIT, RobotModelError
 from dampath.methods import make
 from dampath.qp import ROW_TOLERANCE
 from dampath.report import finite
 from dampath.results import STAGING, result_folder
+from dampath.robots import KaerotOptions
 from dampath.scenario import Scenario, make_solver
+from dampath.task import pose_error
 
 BACKENDS = [b for b in ("daqp", "proxqp", "osqp", "quadprog") if b in qpsolvers.available_solvers]
 SHIPPED = ("nozzle_dam.yaml", "channel_head.yaml", "dam_segment.yaml", "ik.yaml")
@@ -361,10 +363,10 @@ def test_urdfs_dampath_cannot_control_are_refused(tmp_path, kind, axis, mimic, m
             RobotModelError,
             "no joint 'elbow'",
         ),
-        (lambda: dampath.KaerotOptions(tool_xyz=(NAN, 0.0, 0.25)), RobotModelError, "tool_xyz"),
-        (lambda: dampath.KaerotOptions(mount_rpy=(0.0, INF, 0.0)), RobotModelError, "mount_rpy"),
+        (lambda: KaerotOptions(tool_xyz=(NAN, 0.0, 0.25)), RobotModelError, "tool_xyz"),
+        (lambda: KaerotOptions(mount_rpy=(0.0, INF, 0.0)), RobotModelError, "mount_rpy"),
         (
-            lambda: dampath.KaerotOptions(link_radius={"link3": NAN}),
+            lambda: KaerotOptions(link_radius={"link3": NAN}),
             RobotModelError,
             "link_radius.link3",
         ),
@@ -397,11 +399,11 @@ def test_urdfs_dampath_cannot_control_are_refused(tmp_path, kind, axis, mimic, m
             "integer row ids",
         ),
         (
-            lambda: dampath.pose_error(np.eye(4), np.full((4, 4), np.nan)),
+            lambda: pose_error(np.eye(4), np.full((4, 4), np.nan)),
             InputError,
             "target must be a finite 4x4 pose",
         ),
-        (lambda: dampath.pose_error([[1, 0], [0, 1]], np.eye(4)), InputError, "pose"),
+        (lambda: pose_error([[1, 0], [0, 1]], np.eye(4)), InputError, "pose"),
         (
             lambda: make(dampath.kaerot(), None, IKConfig(), "working_set"),
             ConfigError,

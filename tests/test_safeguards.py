@@ -19,8 +19,9 @@ from hypothesis import strategies as st
 
 import dampath
 from conftest import CONFIGS
-from dampath import InputError, NumericalError, RobotModelError, StepStatus
-from dampath.errors import ConcurrencyError
+from dampath import InputError, NumericalError, StepStatus
+from dampath.clearance import DistanceReport
+from dampath.errors import ConcurrencyError, RobotModelError
 from dampath.limits import Rows
 from dampath.scenario import Scenario, make_solver
 
@@ -253,7 +254,7 @@ def equal(a, b) -> bool:
             and np.array_equal(a.rows.G, b.rows.G)
             and np.array_equal(a.rows.h, b.rows.h)
         )
-    if isinstance(a, dampath.DistanceReport):  # the contacts: exact (bounds elsewhere)
+    if isinstance(a, DistanceReport):  # the contacts: exact (bounds elsewhere)
         return all(
             np.array_equal(getattr(a, f), getattr(b, f))
             for f in ("contact_pair", "contact_distance", "contact_normal", "rows")

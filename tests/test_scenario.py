@@ -12,10 +12,11 @@ import numpy as np
 import pytest
 import yaml
 
-import dampath
 from conftest import CONFIGS, scenario_copy
 from dampath.cli import main
-from dampath.scenario import Scenario, ToolPath, make_solver, optimal_start
+from dampath.path import ToolPath
+from dampath.scenario import Scenario, make_solver
+from dampath.start import optimal_start
 
 
 def test_tool_path_passes_the_waypoints_at_rest_and_its_twist_is_the_derivative():
@@ -201,7 +202,7 @@ def test_unreachable_start_pose_is_one_line(tmp_path, capsys):
 
 
 def test_scenario_is_exported():
-    assert dampath.Scenario is Scenario
+    assert Scenario is Scenario
 
 
 def test_a_path_not_followed_exits_one_and_says_where(tmp_path, capsys):

@@ -10,9 +10,9 @@ from hypothesis import strategies as st
 
 import dampath
 from conftest import CONFIGS
-from dampath import ConfigError, Part, Scene
+from dampath import ConfigError, Scene
 from dampath.config import Model
-from dampath.scene import box, pose_from_xyz_rpy, prism
+from dampath.scene import Part, box, pose_from_xyz_rpy, prism
 from dampath.scenes import BUILDERS, load_scene, register_builder
 
 angles = st.floats(-3.0, 3.0)

@@ -26,9 +26,17 @@ from dampath import InputError, ServiceError  # noqa: E402
 from dampath import protocol as wire  # noqa: E402
 from dampath.cli import main  # noqa: E402
 from dampath.client import Client  # noqa: E402
-from dampath.scenario import Scenario, make_solver, optimal_start  # noqa: E402
-from dampath.service import Server, keygen  # noqa: E402
-from service_helpers import answer, request, serve_process, serving, step_frame  # noqa: E402
+from dampath.scenario import Scenario, make_solver  # noqa: E402
+from dampath.service import keygen  # noqa: E402
+from dampath.start import optimal_start  # noqa: E402
+from service_helpers import (  # noqa: E402
+    answer,
+    request,
+    serve_process,
+    server_of,
+    serving,
+    step_frame,
+)
 
 NOZZLE = CONFIGS / "nozzle_dam.yaml"
 
@@ -90,7 +98,7 @@ def test_a_bad_array_names_its_field(value, shape, message):
 def bare(nozzle, tmp_path_factory):
     """A server whose handle() is called directly, without a socket loop."""
     address = f"ipc://{tmp_path_factory.mktemp('bare') / 'ik.ipc'}"
-    server = Server(nozzle, "qp", None, address)
+    server = server_of(nozzle, "qp", address)
     assert answer(server, request("open"))["result"]["created"] is True
     yield server
     server.close()
@@ -213,7 +221,7 @@ def test_reset_refuses_every_bad_id_cleanly_and_leaves_the_session_as_it_was(
 @pytest.fixture(scope="module")
 def working_set_server(nozzle, tmp_path_factory):
     address = f"ipc://{tmp_path_factory.mktemp('ws') / 'ik.ipc'}"
-    server = Server(nozzle, "working-set", None, address)
+    server = server_of(nozzle, "working-set", address)
     answer(server, request("open"))
     yield server
     server.close()
@@ -224,7 +232,7 @@ def test_a_step_frame_and_its_reply_are_laid_out_as_documented(nozzle, tmp_path)
     docs/service.md gives them (as a C++ client would), against the in-process tick."""
     import struct
 
-    server = Server(nozzle, "qp", None, f"ipc://{tmp_path / 'ik.ipc'}")
+    server = server_of(nozzle, "qp", f"ipc://{tmp_path / 'ik.ipc'}")
     try:
         answer(server, request("open"))
         q = np.array(nozzle.config.start.seed)
@@ -490,7 +498,7 @@ def test_a_server_that_is_down_is_a_clear_error_within_the_timeout(address):
 )
 def test_binding_is_loopback_only_unless_remote_with_keys(nozzle, address, options, message):
     with pytest.raises(ServiceError, match=message):
-        Server(nozzle, "qp", None, address, **options)
+        server_of(nozzle, "qp", address, **options)
 
 
 @pytest.mark.parametrize("kind", ["ipc", "tcp"])
@@ -498,7 +506,7 @@ def test_a_second_server_on_the_same_address_is_refused(nozzle, tmp_path, kind):
     address = f"ipc://{tmp_path / 'one.ipc'}" if kind == "ipc" else "tcp://127.0.0.1:5602"
     with serving(nozzle, address):
         with pytest.raises(ServiceError, match="is in use"):
-            Server(nozzle, "qp", None, address)
+            server_of(nozzle, "qp", address)
         with Client(address, timeout=5) as client:  # the refused one left the first alone
             assert client.info()["requests"] == 1
 

@@ -29,8 +29,7 @@ from dampath import ServiceError  # noqa: E402
 from dampath import protocol as wire  # noqa: E402
 from dampath.client import Client  # noqa: E402
 from dampath.scenario import Scenario, make_solver  # noqa: E402
-from dampath.service import Server  # noqa: E402
-from service_helpers import request, serving, start_serving  # noqa: E402
+from service_helpers import request, server_of, serving, start_serving  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 NOZZLE = CONFIGS / "nozzle_dam.yaml"
@@ -337,7 +336,7 @@ def test_a_folder_another_user_could_write_is_refused(
     text = str(caught.value)
     assert str(folder) in text and "\n" not in text and len(text) <= 240
     with pytest.raises(ServiceError, match=message):
-        Server(nozzle, "qp", None, None)
+        server_of(nozzle, "qp", None)
     with pytest.raises(ServiceError, match=message):
         Client()
     assert not (folder / "dampath.ipc").exists()
@@ -358,18 +357,18 @@ def test_serve_never_replaces_what_is_not_a_socket_at_its_address(tmp_path, free
     else:
         path.mkdir()
     with pytest.raises(ServiceError, match="is not a socket") as caught:
-        Server(free, "qp", None, f"ipc://{path}")
+        server_of(free, "qp", f"ipc://{path}")
     assert str(path) in str(caught.value)
     assert notes.read_text() == "precious" and (path.exists() or path.is_symlink())
     stale = tmp_path / "stale.ipc"
-    with Server(free, "qp", None, f"ipc://{stale}"):
+    with server_of(free, "qp", f"ipc://{stale}"):
         pass  # binds and, closing, removes its socket
     import socket as sockets
 
     left = sockets.socket(sockets.AF_UNIX)
     left.bind(str(stale))  # a socket nobody listens on, as a server that died leaves
     left.close()
-    with Server(free, "qp", None, f"ipc://{stale}"):
+    with server_of(free, "qp", f"ipc://{stale}"):
         assert stale.exists()
     assert not stale.exists()
 

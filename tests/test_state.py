@@ -10,6 +10,8 @@ import pytest
 
 import dampath
 from dampath import TickState
+from dampath.distances import DistanceEngine
+from dampath.errors import RobotModelError
 
 
 def positions(robot, q, joints, local):
@@ -130,10 +132,10 @@ def test_update_checks_q_and_carries_the_distances(scene, kaerot):
     with pytest.raises(dampath.InputError, match="q must be finite"):
         plain.update(np.full(8, np.nan))
     assert plain.update(kaerot.neutral()).distances is None
-    with pytest.raises(dampath.RobotModelError, match="frame 'nope'"):
+    with pytest.raises(RobotModelError, match="frame 'nope'"):
         plain.frame_pose("nope")
     placed = kaerot.placed(scene.base_pose)
-    engine = dampath.DistanceEngine(placed, scene)
+    engine = DistanceEngine(placed, scene)
     state = TickState(placed).update(scene.home(8))
     state.distances = engine.measure(state)  # as the solver gives them
     assert set(state.timings) == {"kinematics", "distances"}

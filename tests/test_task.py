@@ -9,8 +9,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import dampath
-from dampath import PoseTask, TickState, pose_error
-from dampath.task import check_target
+from dampath import TickState
+from dampath.task import PoseTask, check_target, pose_error
 
 coordinates = st.floats(-2.0, 2.0)
 vectors = st.tuples(coordinates, coordinates, coordinates)

@@ -13,80 +13,64 @@ import importlib
 from importlib.metadata import PackageNotFoundError, version
 from typing import TYPE_CHECKING
 
-#: Where each public name lives. ``import dampath`` loads none of them: each module is
+#: Where each public name lives, grouped as the docs are (the solvers, the robot, the scene,
+#: the protocols, a tick's results, the errors); every other name is importable from its
+#: module (``dampath.task.pose_error``, ``dampath.scenario.Scenario``, ...). ``import
+#: dampath`` loads none of them: each module is
 #: imported at a name's first use (PEP 562), so that the ``dampath`` command can take
 #: SIGINT and SIGTERM before the library loads (``dampath.launch``), and a program that
 #: uses one part pays for that part.
 EXPORTS = {
-    "IKConfig": "dampath.config",
-    "DistanceEngine": "dampath.distances",
-    "DistanceReport": "dampath.distances",
-    "ConcurrencyError": "dampath.errors",
-    "ConfigError": "dampath.errors",
-    "DampathError": "dampath.errors",
-    "InputError": "dampath.errors",
-    "NumericalError": "dampath.errors",
-    "RobotModelError": "dampath.errors",
-    "ScenarioError": "dampath.errors",
-    "ServiceError": "dampath.errors",
-    "DistanceLimits": "dampath.limits",
-    "JointLimits": "dampath.limits",
-    "Limit": "dampath.limits",
-    "Rows": "dampath.limits",
-    "VelocityLimits": "dampath.limits",
-    "InverseManipulability": "dampath.objective",
-    "Objective": "dampath.objective",
-    "PayloadPotential": "dampath.objective",
-    "TickProblem": "dampath.problem",
+    # the solvers
     "VelocityIK": "dampath.qp",
-    "StepResult": "dampath.result",
-    "StepStatus": "dampath.result",
-    "KaerotOptions": "dampath.robots",
-    "Limits": "dampath.robots",
+    "WorkingSetIK": "dampath.working_set",
+    "IKSolver": "dampath.solver",
+    "IKConfig": "dampath.config",
+    # the robot
     "Robot": "dampath.robots",
-    "UrdfRobot": "dampath.robots",
     "kaerot": "dampath.robots",
     "load_robot": "dampath.robots",
-    "to_urdf": "dampath.robots",
-    "Scenario": "dampath.scenario",
-    "Part": "dampath.scene",
-    "Payload": "dampath.scene",
+    # the scene
     "Scene": "dampath.scene",
-    "Solid": "dampath.scene",
+    "Payload": "dampath.scene",
     "load_scene": "dampath.scenes",
-    "IKSolver": "dampath.solver",
+    # the protocols and their built-ins
+    "Limit": "dampath.limits",
+    "Rows": "dampath.limits",
+    "JointLimits": "dampath.limits",
+    "VelocityLimits": "dampath.limits",
+    "DistanceLimits": "dampath.limits",
+    "Objective": "dampath.objective",
+    "InverseManipulability": "dampath.objective",
+    "PayloadPotential": "dampath.objective",
+    # a tick and its results
     "TickState": "dampath.state",
-    "PoseTask": "dampath.task",
-    "pose_error": "dampath.task",
-    "WorkingSetIK": "dampath.working_set",
-    "WorkingSetResult": "dampath.working_set",
+    "TickProblem": "dampath.problem",
+    "StepResult": "dampath.result",
+    "StepStatus": "dampath.result",
+    # the errors (the others: dampath.errors)
+    "DampathError": "dampath.errors",
+    "InputError": "dampath.errors",
+    "ConfigError": "dampath.errors",
+    "NumericalError": "dampath.errors",
+    "ServiceError": "dampath.errors",
 }
 
 if TYPE_CHECKING:  # what a type checker and an editor see
     from dampath.client import Client
     from dampath.config import IKConfig
-    from dampath.distances import DistanceEngine, DistanceReport
-    from dampath.errors import (
-        ConfigError,
-        DampathError,
-        InputError,
-        NumericalError,
-        RobotModelError,
-        ScenarioError,
-        ServiceError,
-    )
+    from dampath.errors import ConfigError, DampathError, InputError, NumericalError, ServiceError
     from dampath.limits import DistanceLimits, JointLimits, Limit, Rows, VelocityLimits
     from dampath.objective import InverseManipulability, Objective, PayloadPotential
     from dampath.problem import TickProblem
     from dampath.qp import VelocityIK
     from dampath.result import StepResult, StepStatus
-    from dampath.robots import KaerotOptions, Limits, Robot, UrdfRobot, kaerot, load_robot, to_urdf
-    from dampath.scenario import Scenario
-    from dampath.scene import Part, Payload, Scene, Solid
+    from dampath.robots import Robot, kaerot, load_robot
+    from dampath.scene import Payload, Scene
+    from dampath.scenes import load_scene
     from dampath.solver import IKSolver
     from dampath.state import TickState
-    from dampath.task import PoseTask, pose_error
-    from dampath.working_set import WorkingSetIK, WorkingSetResult
+    from dampath.working_set import WorkingSetIK
 
 
 def __getattr__(name: str) -> object:
@@ -119,47 +103,32 @@ except PackageNotFoundError:  # running from a source tree that is not installed
 
 __all__ = [  # noqa: F822 -- Client is loaded on first use
     "Client",
-    "ConcurrencyError",
     "ConfigError",
     "DampathError",
-    "DistanceEngine",
     "DistanceLimits",
-    "DistanceReport",
     "IKConfig",
     "IKSolver",
     "InputError",
     "InverseManipulability",
     "JointLimits",
-    "KaerotOptions",
     "Limit",
-    "Limits",
     "NumericalError",
     "Objective",
-    "Part",
     "Payload",
     "PayloadPotential",
-    "PoseTask",
     "Robot",
-    "RobotModelError",
     "Rows",
-    "Scenario",
-    "ScenarioError",
-    "ServiceError",
     "Scene",
-    "Solid",
+    "ServiceError",
     "StepResult",
     "StepStatus",
     "TickProblem",
     "TickState",
-    "UrdfRobot",
     "VelocityIK",
     "VelocityLimits",
     "WorkingSetIK",
-    "WorkingSetResult",
     "__version__",
     "kaerot",
     "load_robot",
     "load_scene",
-    "pose_error",
-    "to_urdf",
 ]

@@ -44,9 +44,10 @@ from dampath.realtime import gc_paused
 from dampath.result import StepResult
 from dampath.results import result_folder
 from dampath.robots.robot import Robot
-from dampath.scenario import Scenario, make_solver, optimal_start
+from dampath.scenario import Scenario, make_solver
 from dampath.scenes import load_scene
 from dampath.solver import IKSolver
+from dampath.start import optimal_start
 
 #: One state: q (n,), the path's twist (6,) and pose (4x4) at that tick.
 State = tuple[np.ndarray, np.ndarray, np.ndarray]

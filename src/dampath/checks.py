@@ -10,7 +10,8 @@ import numpy as np
 
 from dampath.qp import ROW_TOLERANCE
 from dampath.robots.robot import Robot
-from dampath.scenario import Run, Scenario
+from dampath.scenario import Scenario
+from dampath.simulate import Run
 
 #: A joint counts as past its limit beyond this (rad or m): the solvers' own precision, or
 #: one tick of a backend's row tolerance (``qp.ROW_TOLERANCE``) when that is larger.

@@ -35,8 +35,8 @@ from dampath.report import summarize, summarize_job, write, write_job
 from dampath.results import result_folder
 from dampath.robots import Robot, UrdfRobot, load_robot, to_kaerot_notation, to_urdf
 from dampath.scenario import Scenario, check_held
-from dampath.scenario import run as run_scenario
 from dampath.scenes import load_scene
+from dampath.simulate import run as run_scenario
 
 
 def robot_from_argument(spec: str, tool_frame: str | None) -> Robot:
@@ -263,10 +263,14 @@ def serve(args: argparse.Namespace) -> str:
             scenario = Scenario.from_yaml(args.config)
         if not stopping.signal:
             server = service.Server(
-                scenario,
+                scenario.robot,
+                scenario.scene,
+                scenario.ik_config,
                 args.method,
                 args.solver,
                 args.bind,
+                name=scenario.source.name,
+                rate_hz=scenario.config.rate_hz,
                 allow_remote=args.allow_remote,
                 keys=Path(args.keys) if args.keys else None,
                 max_clients=args.max_clients,

@@ -43,7 +43,7 @@ from dampath.protocol import array, from_array
 from dampath.result import StepResult
 
 if TYPE_CHECKING:
-    from dampath.distances import DistanceReport
+    from dampath.clearance import DistanceReport
     from dampath.solver import IKSolver
 
 #: Errors a server sends back that are raised as the library's own types.

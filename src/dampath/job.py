@@ -6,7 +6,7 @@ nothing) and the segments seated so far (``seated``), each a fixed part ``seated
 the gripper's bodies ride on the seated segment it ``touches`` (it has just let go of it, or
 is about to take it). A stage may lower the safety distance d_s (``safety_distance``, m:
 the last centimetres into a seat whose gap is smaller than d_s). A stage moves the tool
-along a ``path`` of waypoints (:class:`~dampath.scenario.ToolPath`, times from the stage's
+along a ``path`` of waypoints (:class:`~dampath.path.ToolPath`, times from the stage's
 start), or makes a ``transfer`` to a configuration: a joint-space path planned around the
 obstacles (:mod:`dampath.planner`) that the tick follows, the tool on its forward
 kinematics and the self-motion pulled to it by a :class:`~dampath.objective.Posture` term.
@@ -53,32 +53,27 @@ from dampath.distances.engine import check_robot_in
 from dampath.errors import ConfigError, ScenarioError
 from dampath.methods import METHODS
 from dampath.objective import Posture
+from dampath.path import JointPath, ToolPath
 from dampath.planner import Planner
-from dampath.robots import Robot, UrdfRobot, load_robot
+from dampath.robots import UrdfRobot, load_robot
 from dampath.scenario import (
     MAX_TICKS,
-    Run,
     Scenario,
     ScenarioConfig,
     StartConfig,
-    StartReport,
     TolerancesConfig,
-    ToolPath,
     WaypointConfig,
     check_held,
-    check_start,
     check_ticks,
     check_times,
     check_workspace,
     gripper_bodies,
-    no_progress,
-    optimal_start,
-    quintic,
-    simulate,
 )
 from dampath.scene import Part, Payload, PayloadConfig, Scene, Solid, pose_from_xyz_rpy
 from dampath.scenes import load_scene
+from dampath.simulate import Run, no_progress, simulate
 from dampath.solver import IKSolver
+from dampath.start import StartReport, check_start, optimal_start
 
 Name = Annotated[str, pydantic.Field(min_length=1, max_length=64)]
 
@@ -169,39 +164,6 @@ class JobConfig(Model):
                 except ValueError as exc:
                     raise ValueError(f"stages[{k}] ({stage.name}): {exc}") from None
         return self
-
-
-class JointPath:
-    """A transfer's reference: the configurations ``vias`` (k, n), from the robot's own,
-    each edge with the quintic rest-to-rest profile of ``ToolPath``, at most ``speed`` on
-    the joint that moves most, at least 1 s long, a whole number of ticks ``dt`` (s).
-    ``at(t)`` gives the tool's pose (forward kinematics of ``robot``, placed in the world)
-    and twist ``J(q_r) dq_r/dt`` at q_r(t), and sets ``posture.reference`` to q_r(t): the
-    tick at t pulls the arm's self-motion towards the planned configuration."""
-
-    def __init__(
-        self, robot: Robot, vias: list[np.ndarray], speed: float, posture: Posture, dt: float
-    ) -> None:
-        self.robot, self.vias, self.posture = robot, np.array(vias), posture
-        spans = [
-            max(1.0, float(np.abs(b - a).max()) / speed)
-            for a, b in zip(vias[:-1], vias[1:], strict=True)
-        ]
-        spans = [dt * math.ceil(span / dt - 1e-9) for span in spans]
-        self.times = np.concatenate([[0.0], np.cumsum(spans)])
-        self.duration = float(self.times[-1])
-        self.poses = [robot.fk(vias[0]), robot.fk(vias[-1])]
-
-    def configuration(self, t: float) -> tuple[np.ndarray, np.ndarray]:
-        """q_r(t) (n,) and dq_r/dt (n,)."""
-        k, s, ds = quintic(self.times, t)
-        step = self.vias[k + 1] - self.vias[k]
-        return self.vias[k] + s * step, ds * step
-
-    def at(self, t: float) -> tuple[np.ndarray, np.ndarray]:
-        q, dq = self.configuration(t)
-        self.posture.reference = q
-        return self.robot.fk(q), self.robot.jacobian(q) @ dq
 
 
 @dataclass(frozen=True)

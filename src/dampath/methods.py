@@ -4,6 +4,8 @@ from a robot, a scene and an :class:`~dampath.config.IKConfig`."""
 
 from __future__ import annotations
 
+import hashlib
+import json
 from typing import Literal
 
 from dampath.config import IKConfig
@@ -29,3 +31,18 @@ def make(
         solver = config.solver.model_copy(update={"name": backend})
         config = IKConfig.model_validate({**config.model_dump(), "solver": solver.model_dump()})
     return METHODS[method](robot, scene, config)
+
+
+def fingerprint(robot: Robot, scene: Scene, config: IKConfig) -> str:
+    """A fingerprint of what a tick depends on: the robot (name and limits), the scene's
+    geometry and the IK settings; equal for a server and a client of the same ones."""
+    text = json.dumps(
+        [
+            robot.name,
+            robot.limits.lower.tolist(),
+            robot.limits.upper.tolist(),
+            scene.digest(),
+            config.model_dump(mode="json"),
+        ]
+    )
+    return hashlib.sha256(text.encode()).hexdigest()[:16]

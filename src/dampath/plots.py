@@ -1,4 +1,4 @@
-"""Figures of a simulated run, from its :class:`~dampath.scenario.Run` data (PNG files).
+"""Figures of a simulated run, from its :class:`~dampath.simulate.Run` data (PNG files).
 
 - ``joints.png`` (the paper's Fig. 4): every joint's trajectory with its limits;
 - ``working_set.png`` (Fig. 5): the active rows over time and their multipliers;
@@ -16,7 +16,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from dampath.robots.robot import Robot  # noqa: E402
-from dampath.scenario import Run  # noqa: E402
+from dampath.simulate import Run  # noqa: E402
 
 STYLES = {"qp": "-", "working-set": "--"}
 

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from dampath.distances import DistanceReport
+from dampath.clearance import DistanceReport
 from dampath.errors import InputError, as_array
 from dampath.limits import Rows
 

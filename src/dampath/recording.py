@@ -25,7 +25,8 @@ from dampath.config import describe
 from dampath.distances import DistanceEngine
 from dampath.errors import DampathError, ScenarioError, as_positive
 from dampath.meshes import Body, Mesh, body_meshes, outward
-from dampath.scenario import Scenario, ToolPath
+from dampath.path import ToolPath
+from dampath.scenario import Scenario
 
 #: Frames per second of the pictures: at least 1, at most 120.
 FPS_RANGE = (1.0, 120.0)

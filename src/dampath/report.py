@@ -14,7 +14,9 @@ import numpy as np
 
 from dampath.checks import Verdict
 from dampath.robots.robot import Robot
-from dampath.scenario import Run, Scenario, StartReport
+from dampath.scenario import Scenario
+from dampath.simulate import Run
+from dampath.start import StartReport
 
 if TYPE_CHECKING:
     from dampath.job import Job, StageRun

@@ -1,7 +1,7 @@
 """The IK service (``dampath serve``): one tick per request, for a controller in another
 process. ZeroMQ ROUTER socket, messages of :mod:`dampath.protocol`, docs/service.md.
 
-The scenario's robot, scene and IK settings are loaded once. A connection's ``open`` gives
+A robot, a scene and IK settings are given once. A connection's ``open`` gives
 it a session: its own solver, so that the working set W, DAQP's warm start and the
 distance engine's state belong to one client and two controllers never share them. A
 session belongs to the client's routing id: a client that reconnects with the same id
@@ -37,10 +37,13 @@ import zmq
 
 import dampath
 from dampath import errors, protocol
+from dampath.config import IKConfig
 from dampath.errors import DampathError, InputError, ServiceError
+from dampath.methods import fingerprint, make
 from dampath.protocol import ProtocolError, array, from_array
 from dampath.realtime import gc_paused
-from dampath.scenario import Scenario, make_solver
+from dampath.robots.robot import Robot
+from dampath.scene import Scene
 from dampath.solver import IKSolver
 
 #: Bytes: ZeroMQ drops a connection that sends a larger message, unread.
@@ -68,9 +71,11 @@ class Session:
 
 
 class Server:
-    """The service of ``scenario`` with ``method`` ("qp" or "working-set") and QP backend
-    ``backend`` (default: the IK file's), bound to ``address`` (default:
-    :func:`dampath.protocol.default_address`).
+    """The service of ``robot`` in ``scene`` with IK settings ``config``, ``method`` ("qp"
+    or "working-set") and QP backend ``backend`` (default: the config's), bound to
+    ``address`` (default: :func:`dampath.protocol.default_address`). ``name`` says what it
+    serves (``info``'s ``scenario``: ``dampath serve`` gives the scenario file's name) and
+    ``rate_hz`` the control rate it is meant for (``info``'s ``rate_hz`` and ``dt``).
 
     ``address`` is ``ipc://PATH`` or ``tcp://HOST:PORT``; HOST must be a loopback address
     unless ``allow_remote``, which needs ``keys``: a folder of :func:`keygen`, whose
@@ -82,11 +87,15 @@ class Server:
 
     def __init__(
         self,
-        scenario: Scenario,
+        robot: Robot,
+        scene: Scene,
+        config: IKConfig,
         method: str = "qp",
         backend: str | None = None,
         address: str | None = None,
         *,
+        name: str = "",
+        rate_hz: float = 1000.0,
         allow_remote: bool = False,
         keys: Path | None = None,
         max_clients: int = 8,
@@ -97,11 +106,14 @@ class Server:
         check_address(self.address, allow_remote, keys)
         if max_clients < 1:
             raise ServiceError(f"max_clients must be at least 1, got {max_clients}")
-        self.scenario, self.method, self.backend = scenario, method, backend
+        self.robot, self.scene, self.config = robot, scene, config
+        self.method, self.backend = method, backend
         self.max_clients, self.grace = max_clients, grace
-        self.prototype = make_solver(scenario, method, backend)  # checks method and backend
-        self.n = self.prototype.robot.n  # joints
-        self.info = describe(scenario, self.prototype)
+        self.prototype = make(robot, scene, config, method, backend)  # checks both
+        self.n = robot.n  # joints
+        self.info = describe(
+            self.prototype, scene, name, fingerprint(robot, scene, config), rate_hz
+        )
         self.sessions: dict[bytes, Session] = {}  # by the client's routing id
         self.connections: dict[int, bytes | None] = {}  # fd -> the routing id it carries
         self.heard_on: dict[bytes, int] = {}  # routing id -> the fd it was last heard on
@@ -244,7 +256,7 @@ class Server:
                 )
             del self.sessions[min(gone)[1]]  # the longest gone makes room
         self.opened += 1
-        solver = make_solver(self.scenario, self.method, self.backend)
+        solver = make(self.robot, self.scene, self.config, self.method, self.backend)
         self.sessions[peer] = Session(solver, self.opened)
         self._created = peer  # its reply tells whether the client is still there
         return {"session": self.opened, "created": True}
@@ -344,10 +356,12 @@ def _monitor(context: zmq.Context, sock: zmq.Socket) -> zmq.Socket:
     return events
 
 
-def describe(scenario: Scenario, solver: IKSolver) -> dict[str, Any]:
+def describe(
+    solver: IKSolver, scene: Scene, name: str, digest: str, rate_hz: float
+) -> dict[str, Any]:
     """The ``info`` reply: what a client needs to talk to this service and to build its
     targets (poses in the world frame, as ``target`` and ``fk``)."""
-    robot, scene = solver.robot, scenario.scene
+    robot = solver.robot
     names = [name for limit in solver.limits for name in limit.names]
     pairs = list(solver.engine.names) if solver.engine is not None else []
     return {
@@ -355,10 +369,10 @@ def describe(scenario: Scenario, solver: IKSolver) -> dict[str, Any]:
         "dampath": dampath.__version__,
         "method": solver.method,
         "backend": getattr(solver, "solver", ""),
-        "scenario": scenario.source.name,
-        "scenario_digest": scenario.digest(),
-        "rate_hz": float(scenario.config.rate_hz),
-        "dt": scenario.dt,
+        "scenario": name,
+        "scenario_digest": digest,
+        "rate_hz": float(rate_hz),
+        "dt": 1.0 / rate_hz,
         "max_request": protocol.MAX_REQUEST,
         "statuses": [status.value for status in protocol.STATUSES],
         "timings": list(protocol.TIMINGS),
@@ -417,7 +431,7 @@ def _distances(server: Server, solver: IKSolver, params: dict) -> dict:
     if report is None:
         return {"minimum": None, "pair": None, "per_part": {}, "distance": array(np.zeros(0))}
     pair, minimum = report.minimum()
-    per_part = report.per_part(server.scenario.scene.part_names)
+    per_part = report.per_part(server.scene.part_names)
     return {
         "minimum": minimum,
         "pair": pair,

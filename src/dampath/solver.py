@@ -31,8 +31,9 @@ from typing import Any, TypeVar
 import numpy as np
 
 from dampath import kernels
+from dampath.clearance import DistanceReport
 from dampath.config import IKConfig
-from dampath.distances import DistanceEngine, DistanceReport
+from dampath.distances import DistanceEngine
 from dampath.errors import (
     ConcurrencyError,
     ConfigError,

@@ -19,7 +19,7 @@ from dampath import kernels
 from dampath.errors import RobotModelError
 
 if TYPE_CHECKING:
-    from dampath.distances.report import DistanceReport
+    from dampath.clearance import DistanceReport
     from dampath.robots.robot import Robot
 
 

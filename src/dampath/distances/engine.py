@@ -17,11 +17,11 @@ import numpy as np
 import pinocchio as pin
 
 from dampath import kernels
+from dampath.clearance import DistanceReport
 from dampath.distances.broad_phase import BroadPhase
 from dampath.distances.coherence import Coherence
 from dampath.distances.narrow_phase import narrow_phase
 from dampath.distances.pairs import build_pairs
-from dampath.distances.report import DistanceReport
 from dampath.distances.rows import contact_rows
 from dampath.distances.shapes import body_bounds, convex_shape, payload_object
 from dampath.errors import InputError, NumericalError, RobotModelError

@@ -13,7 +13,7 @@ from dampath.robots.kaerot import (
     kaerot_notation_offsets,
     to_kaerot_notation,
 )
-from dampath.robots.robot import Limits, Robot
+from dampath.robots.robot import JointBounds, Robot
 from dampath.robots.urdf import to_urdf
 
 #: The KAEROT as a URDF file, generated from the same tables by ``dampath robot urdf kaerot``.
@@ -55,7 +55,7 @@ __all__ = [
     "BUILTIN_ROBOTS",
     "KAEROT_URDF",
     "KaerotOptions",
-    "Limits",
+    "JointBounds",
     "Robot",
     "UrdfRobot",
     "from_kaerot_notation",

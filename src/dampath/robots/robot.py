@@ -35,7 +35,7 @@ from dampath.errors import ConfigError, InputError, RobotModelError, as_pose, as
 
 
 @dataclass(frozen=True)
-class Limits:
+class JointBounds:
     """Joint position limits, arrays of shape ``(n,)`` in configuration order (rad or m)."""
 
     lower: np.ndarray
@@ -87,7 +87,7 @@ class Robot:
         self.is_prismatic = np.array(
             [model.joints[j].shortname().startswith("JointModelP") for j in range(1, model.njoints)]
         )
-        self.limits = Limits(model.lowerPositionLimit.copy(), model.upperPositionLimit.copy())
+        self.limits = JointBounds(model.lowerPositionLimit.copy(), model.upperPositionLimit.copy())
         lower, upper = self.limits.lower, self.limits.upper
         bad = np.flatnonzero(~(np.isfinite(lower) & np.isfinite(upper) & (lower < upper)))
         if bad.size:

@@ -1,4 +1,5 @@
-"""What the distance engine reports at one configuration."""
+"""What the distance engine reports at one configuration: :class:`DistanceReport`, a plain
+record of arrays that the tick's state, problem and results hold (below the engine)."""
 
 from __future__ import annotations
 
