@@ -21,7 +21,9 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from dampath import benchmark, kernels
+from dampath import kernels
+from dampath.bench import readme
+from dampath.bench.states import path_states
 from dampath.distances.narrow_phase import CoalNarrowPhase
 from dampath.qp import SOLVER_SETTINGS, VelocityIK, daqp_arrays, tick_qp
 from dampath.result import StepResult
@@ -86,7 +88,7 @@ def measure(ticks: int, block: int = 200, cold: int = 3) -> dict[str, float]:
     assert isinstance(qp, VelocityIK) and qp.engine is not None
     parts = Parts(qp)
     samples: dict[str, list[float]] = {}
-    states = benchmark.path_states(scenario, ticks)
+    states = path_states(scenario, ticks)
     for first in range(0, len(states), block):
         replay = []
         for i, (q, twist, pose) in enumerate(states[first : first + block]):
@@ -131,7 +133,7 @@ def main(ticks: int = 2000) -> None:
     medians = measure(ticks)
     text = markdown(medians, ticks)
     print(text)
-    benchmark.replace_section(HERE / "README.md", text, "breakdown")
+    readme.replace_section(HERE / "README.md", text, "breakdown")
 
 
 if __name__ == "__main__":

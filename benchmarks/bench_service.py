@@ -33,7 +33,9 @@ from pathlib import Path
 import numpy as np
 
 import dampath
-from dampath import benchmark, protocol
+from dampath import protocol
+from dampath.bench import harness, readme
+from dampath.bench.states import path_states
 from dampath.client import Client
 from dampath.realtime import gc_paused
 from dampath.results import result_folder
@@ -85,7 +87,7 @@ def _interleaved(address: str, echo: str, ticks: int, queue) -> None:
     import zmq
 
     scenario = Scenario.from_yaml(CONFIG)
-    states = benchmark.path_states(scenario, ticks)
+    states = path_states(scenario, ticks)
     times = np.zeros((ticks, 3))  # round trip, the server's call, the echo's round trip
     bare = zmq.Context.instance().socket(zmq.DEALER)
     bare.connect(echo)
@@ -280,14 +282,14 @@ def main(ticks: int = 2000) -> dict:
         folder = Path(name)
         result = {
             "dampath": dampath.__version__,
-            "machine": benchmark.machine(),
+            "machine": harness.machine(),
             "ticks": ticks,
             "overhead": overhead(ticks, folder),
             "load": load(HERE.parent / "configs" / "free_space.yaml", folder),
         }
     with result_folder(HERE / "results" / "service", "bench") as staging:  # beside make bench's
         (staging / "service.json").write_text(json.dumps(result, indent=2) + "\n")
-    benchmark.replace_section(HERE / "README.md", markdown(result), "service")
+    readme.replace_section(HERE / "README.md", markdown(result), "service")
     print(markdown(result))
     return result
 

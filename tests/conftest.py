@@ -297,3 +297,23 @@ def pytest_sessionfinish(session, exitstatus):  # noqa: ANN001
                 indent=1,
             )
         )
+
+
+#: The frames per second of the animated run (test_animate, test_recording, test_viewer).
+ANIMATE_FPS = 5.0
+
+
+@pytest.fixture(scope="session")
+def animated_run(tmp_path_factory):
+    """The nozzle-dam scenario at 50 Hz, both methods, simulated with --animate: made once
+    for the picture tests."""
+    from dampath.cli import main
+
+    folder = tmp_path_factory.mktemp("animate")
+    config = scenario_copy(folder, rate_hz=50)
+    out = folder / "run"
+    main(
+        ["simulate", config, "--method", "both", "--animate", "--fps", str(ANIMATE_FPS)]
+        + ["--out", str(out), "--quiet", "--no-figures"]
+    )
+    return out

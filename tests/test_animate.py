@@ -1,13 +1,11 @@
-"""Pictures of a run: the meshes drawn, the frames by time, the warning colours, the GIF and
-the viewer page (decoded here; opened in Chromium by test_viewer_browser.py), the one-line
-errors of ``dampath animate``."""
+"""Pictures of a run: the frames drawn where forward kinematics puts the robot, the warning
+colours, the GIF and MP4, the one-line errors of ``dampath animate`` (the meshes:
+test_meshes.py; the frames read back: test_recording.py; the viewer page: test_viewer.py)."""
 
 from __future__ import annotations
 
-import base64
 import json
 import shutil
-import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -18,32 +16,22 @@ pytest.importorskip("meshcat", reason="the viewer extra (dampath[viewer]) is not
 umsgpack = pytest.importorskip("umsgpack")
 Image = pytest.importorskip("PIL.Image")
 
-import coal  # noqa: E402
 
-from conftest import scenario_copy  # noqa: E402
+from conftest import ANIMATE_FPS, scenario_copy  # noqa: E402
 from dampath.animate import Renderer  # noqa: E402
 from dampath.cli import main  # noqa: E402
 from dampath.errors import DampathError  # noqa: E402
-from dampath.meshes import part_meshes, refine, shape_mesh  # noqa: E402
-from dampath.recording import load_recording, warnings  # noqa: E402
+from dampath.recording import load_recording  # noqa: E402
 from dampath.results import MARKER, PICTURES, entry, read_marker, result_folder  # noqa: E402
 from dampath.scenario import Scenario  # noqa: E402
 from dampath.style import JOINT_WARNING, PART_WARNING  # noqa: E402
 
-FPS = 5.0
+FPS = ANIMATE_FPS
 
 
-@pytest.fixture(scope="module")
-def run(tmp_path_factory):
-    """The nozzle-dam scenario at 50 Hz, both methods, simulated with --animate."""
-    folder = tmp_path_factory.mktemp("animate")
-    config = scenario_copy(folder, rate_hz=50)
-    out = folder / "run"
-    main(
-        ["simulate", config, "--method", "both", "--animate", "--fps", str(FPS)]
-        + ["--out", str(out), "--quiet", "--no-figures"]
-    )
-    return out
+@pytest.fixture
+def run(animated_run):
+    return animated_run
 
 
 def look_at(eye: np.ndarray, target: np.ndarray, points: np.ndarray, size=(800, 600), fov=60.0):
@@ -70,44 +58,6 @@ def is_payload_yellow(rgb) -> bool:
 
 
 # -- meshes ------------------------------------------------------------------------------------
-
-
-def test_capsule_mesh_lies_on_the_capsule_surface():
-    mesh = shape_mesh(coal.Capsule(0.05, 0.4), segments=24)
-    v = mesh.vertices
-    nearest_axis_z = np.clip(v[:, 2], -0.2, 0.2)
-    distance = np.linalg.norm(v - np.c_[np.zeros((len(v), 2)), nearest_axis_z], axis=1)
-    assert np.allclose(distance, 0.05, atol=1e-12)
-    assert v[:, 2].min() == pytest.approx(-0.25) and v[:, 2].max() == pytest.approx(0.25)
-
-
-def test_box_mesh_encloses_the_box_volume():
-    mesh = shape_mesh(coal.Box(0.2, 0.4, 0.6))
-    a, b, c = np.moveaxis(mesh.triangles(), 1, 0)
-    volume = np.einsum("ij,ij->i", a, np.cross(b, c)).sum() / 6.0  # divergence theorem
-    assert abs(volume) == pytest.approx(0.2 * 0.4 * 0.6)
-
-
-def test_refine_keeps_the_surface_and_bounds_the_edges(rng):
-    triangles = rng.uniform(-2.0, 2.0, (20, 3, 3))
-    pieces = refine(triangles, 0.25)
-
-    def area(t):
-        return 0.5 * np.linalg.norm(np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]), axis=1)
-
-    assert area(pieces).sum() == pytest.approx(area(triangles).sum(), rel=1e-12)
-    edges = np.linalg.norm(pieces - np.roll(pieces, -1, axis=1), axis=2)
-    assert edges.max() <= 0.25 and len(pieces) > 20
-
-
-def test_scene_meshes_are_every_part_wound_outwards(scene):
-    meshes = part_meshes(scene)
-    assert list(meshes) == scene.part_names
-    for part in scene.parts:
-        centres = np.concatenate([np.tile(s.centre, (len(s.triangles), 1)) for s in part.solids])
-        a, b, c = np.moveaxis(meshes[part.name].triangles(), 1, 0)
-        outward = np.einsum("ij,ij->i", np.cross(b - a, c - a), (a + b + c) / 3 - centres)
-        assert np.all(outward > 0.0), part.name
 
 
 # -- frames by time ----------------------------------------------------------------------------
@@ -152,23 +102,7 @@ def test_a_frame_shows_the_payload_where_the_forward_kinematics_puts_it_at_its_t
     assert not is_payload_yellow(np.asarray(gif.convert("RGB"))[y, x])
 
 
-def test_frames_carry_the_tick_nearest_their_time(run):
-    recording = load_recording(run, FPS)
-    q = np.load(run / "trajectory.npz")["working_set_q"]
-    track = recording.tracks[1]
-    assert track.method == "working-set"
-    assert np.array_equal(track.times, np.arange(40) / FPS)
-    assert np.array_equal(track.q, q[np.rint(track.times / recording.scenario.dt).astype(int)])
-
-
 # -- warnings ----------------------------------------------------------------------------------
-
-
-def test_warnings_name_the_parts_with_distance_rows_and_the_joints_at_limits():
-    parts = {"bowl", "tube_sheet"}
-    joints = {"joint4": 5, "joint7": 8}
-    names = ("carriage/tube_sheet", "link3/bowl~2", "joint4/max", "joint7/+v", "dam_segment/link2")
-    assert warnings(names, parts, joints) == (frozenset({"tube_sheet", "bowl"}), frozenset({5}))
 
 
 def count(image, colour, tolerance=40):
@@ -194,68 +128,6 @@ def test_warning_colours_follow_the_working_set(run):
 
 
 # -- the viewer page ---------------------------------------------------------------------------
-
-
-def decoded(page: str) -> tuple[dict, list[dict]]:
-    marker = '<script id="dampath-data" type="application/json">'
-    start = page.index(marker) + len(marker)
-    data = json.loads(page[start : page.index("</script>", start)])
-    return data, [umsgpack.unpackb(base64.b64decode(text)) for text in data["commands"]]
-
-
-def test_viewer_page_is_self_contained_and_holds_every_part_and_body(run):
-    page = (run / "viewer.html").read_text()
-    assert (
-        "<script src" not in page
-        and "<link " not in page
-        and "fetch(" not in page.split("<script>", 2)[2]
-    )
-    data, commands = decoded(page)
-    recording = load_recording(run, FPS)
-    objects = {c["path"] for c in commands if c["type"] == "set_object"}
-    opacity = {}
-    for c in commands:
-        if c["type"] == "set_object" and c["path"].startswith("/meshcat/scene/"):
-            opacity[c["path"]] = c["object"]["materials"][0]["opacity"]
-    for part in recording.scenario.scene.part_names:
-        expected = 0.1 if part == "divider_plate" else 1.0  # the cut-away, seen through
-        assert opacity[f"/meshcat/scene/{part}/normal"] == expected
-    for method in ("qp", "working-set"):
-        for body in recording.engine.body_objects():
-            assert f"/meshcat/{method}/{body.name}/normal" in objects
-    assert len(data["captions"]) == 2 and len(data["captions"][0]) == 40
-
-
-def test_viewer_animation_moves_the_segment_as_forward_kinematics_does(run):
-    _, commands = decoded((run / "viewer.html").read_text())
-    recording = load_recording(run, FPS)
-    scenario = recording.scenario
-    robot = scenario.robot.placed(scenario.scene.base_pose)
-    (animation,) = [c for c in commands if c["type"] == "set_animation"]
-    clips = {a["path"]: a["clip"] for a in animation["animations"]}
-    clip = clips["/meshcat/qp/dam_segment"]
-    assert clip["fps"] == FPS
-    position = next(t for t in clip["tracks"] if t["name"] == ".position")
-    q = np.load(run / "trajectory.npz")["qp_q"]
-    for key in position["keys"][::7]:
-        k = int(key["time"])
-        pose = robot.fk(q[round(k / FPS / scenario.dt)]) @ scenario.scene.payload.placement
-        assert np.allclose(key["value"], pose[:3, 3], atol=1e-9)
-
-
-def test_viewer_shows_the_warning_copies_while_rows_are_active(run):
-    _, commands = decoded((run / "viewer.html").read_text())
-    recording = load_recording(run, FPS)
-    track = recording.tracks[0]
-    (animation,) = [c for c in commands if c["type"] == "set_animation"]
-    clips = {a["path"]: a["clip"] for a in animation["animations"]}
-    keys = clips["/meshcat/scene/tube_sheet/warning"]["tracks"][0]["keys"]
-    shown = np.zeros(len(track.times), dtype=bool)
-    for key, after in zip(keys, keys[1:] + [None], strict=True):
-        end = len(shown) if after is None else after["time"]
-        shown[key["time"] : end] = key["value"]
-    expected = [any("tube_sheet" in t.warned_parts[k] for t in recording.tracks) for k in range(40)]
-    assert shown.tolist() == expected and any(expected) and not all(expected)
 
 
 # -- errors ------------------------------------------------------------------------------------
@@ -498,70 +370,3 @@ def test_a_folder_of_another_kind_of_run_is_refused(tmp_path, capsys):
 
 
 # -- in a real browser -------------------------------------------------------------------------
-
-CHROMIUM = next(
-    (path for name in ("chromium", "chromium-browser") if (path := shutil.which(name))), None
-)
-needs_chromium = pytest.mark.skipif(
-    CHROMIUM is None,
-    reason="no Chromium to open viewer.html in (apt-get install chromium; .ci/run does)",
-)
-#: Chromium's traffic annotation of the resource loads a page makes ("blink_resource_loader").
-PAGE_LOAD = 101845102
-
-
-def open_in_chromium(page, folder) -> tuple[np.ndarray, list[str]]:
-    """A 1000 x 700 screenshot of ``page`` after 3 s (virtual time), and the URLs the page
-    asked the network for (from Chromium's net log). Name resolution is off: nothing leaves
-    the machine."""
-    shot, log = folder / "shot.png", folder / "net.json"
-    command = [
-        CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--use-angle=swiftshader",
-        "--enable-unsafe-swiftshader", "--window-size=1000,700", "--hide-scrollbars",
-        "--virtual-time-budget=3000", "--no-first-run", "--disable-background-networking",
-        "--disable-component-update", "--host-resolver-rules=MAP * ~NOTFOUND",
-        f"--user-data-dir={folder / 'profile'}", f"--screenshot={shot}", f"--log-net-log={log}",
-        page.as_uri(),
-    ]  # fmt: skip
-    subprocess.run(command, capture_output=True, timeout=180, check=False)
-    assert shot.is_file(), "Chromium wrote no screenshot"
-    events = json.loads(log.read_text())["events"]
-    by_page = {
-        e["source"]["id"]
-        for e in events
-        if e.get("params", {}).get("traffic_annotation") == PAGE_LOAD
-    }
-    urls = {
-        e["params"]["url"]
-        for e in events
-        if "url" in e.get("params", {})
-        and (e["source"]["id"] in by_page or e["params"]["url"].startswith(("ws:", "wss:")))
-    }
-    return np.asarray(Image.open(shot).convert("RGB")), sorted(urls)
-
-
-def hsv(image: np.ndarray) -> np.ndarray:
-    return np.asarray(Image.fromarray(image).convert("HSV"), dtype=float) / 255.0
-
-
-@needs_chromium
-def test_the_request_check_sees_a_page_that_asks_the_network(tmp_path):
-    """The control of the next test: a page with one remote image is caught."""
-    page = tmp_path / "probe.html"
-    page.write_text('<html><body><img src="http://127.0.0.1:9/probe.png"></body></html>')
-    _, urls = open_in_chromium(page, tmp_path)
-    assert urls == ["http://127.0.0.1:9/probe.png"]
-
-
-@needs_chromium
-def test_viewer_draws_the_robot_and_the_scene_offline(run, tmp_path):
-    image, urls = open_in_chromium(run / "viewer.html", tmp_path)
-    assert urls == []
-    assert image.std() > 20 and len(np.unique(image.reshape(-1, 3), axis=0)) > 200
-    h, s, v = np.moveaxis(hsv(image), 2, 0)
-    robot = (h > 15 / 360) & (h < 45 / 360) & (s > 0.25) & (v > 0.3)
-    payload = (h > 50 / 360) & (h < 85 / 360) & (s > 0.4) & (v > 0.5)
-    scene = (s < 0.15) & (v > 0.4)
-    assert robot.sum() > 500, robot.sum()
-    assert payload.sum() > 300, payload.sum()
-    assert scene.mean() > 0.2, scene.mean()

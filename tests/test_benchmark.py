@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from conftest import CONFIGS, scenario_copy
-from dampath import benchmark
+from dampath.bench import harness, scaling, states
 from dampath.cli import main
 from dampath.distances.narrow_phase import cpp_chosen
 from dampath.results import survey
@@ -20,42 +20,42 @@ from dampath.scenario import Scenario, make_solver
 
 @pytest.fixture(scope="module")
 def result():
-    return benchmark.measure(Scenario.from_yaml(CONFIGS / "nozzle_dam.yaml"), 24, block=12)
+    return harness.measure(Scenario.from_yaml(CONFIGS / "nozzle_dam.yaml"), 24, block=12)
 
 
 def test_every_row_is_timed_on_every_state(result):
     names = [row["name"] for row in result["rows"]]
     assert "dampath QP (daqp)" in names and "dampath working set" in names
-    assert "dampath QP (daqp), no obstacles" in names and names[-1] == benchmark.FLOOR
+    assert "dampath QP (daqp), no obstacles" in names and names[-1] == harness.FLOOR
     for row in result["rows"]:
         assert row["median"] > 0 and row["p95"] >= row["median"] and row["p99"] >= row["p95"]
         assert row["vs_floor"] > 0
     qp = next(r for r in result["rows"] if r["name"] == "dampath QP (daqp)")
-    assert set(qp["phases_us"]) >= set(benchmark.PHASES) | {"total"}
+    assert set(qp["phases_us"]) >= set(harness.PHASES) | {"total"}
     assert result["versions"]["numpy"] and result["machine"]["cores"]
 
 
 def test_table_and_markdown_hold_every_row(result, tmp_path):
-    table, markdown = benchmark.table(result), benchmark.markdown(result)
+    table, markdown = harness.table(result), harness.markdown(result)
     for row in result["rows"]:
         assert row["name"] in table and f"| {row['name']} |" in markdown
     readme = tmp_path / "README.md"
     readme.write_text("# B\n<!-- bench:begin -->\nold\n<!-- bench:end -->\ntail\n")
-    benchmark.replace_section(readme, markdown)
+    readme.replace_section(readme, markdown)
     text = readme.read_text()
     assert "old" not in text and text.endswith("<!-- bench:end -->\ntail\n")
     assert "| dampath QP (daqp) |" in text
 
 
 def test_scaling_studies_and_plots(tmp_path):
-    joints = benchmark.scaling_joints([7, 9], 5)
+    joints = scaling.scaling_joints([7, 9], 5)
     assert [p["dofs"] for p in joints] == [7, 9] and all(p["pairs"] > 0 for p in joints)
-    chain = benchmark.serial_chain(9)
+    chain = scaling.serial_chain(9)
     assert chain.n == 9 and np.isclose(chain.fk_base(np.zeros(9))[2, 3], 1.4)
     fake = {
         "scaling": {"pairs": [{"pairs": 10, "median_us": 1.0, "p99_us": 2.0}], "joints": joints}
     }
-    written = benchmark.plot_scaling(fake, tmp_path)
+    written = scaling.plot_scaling(fake, tmp_path)
     assert [p.name for p in written] == ["scaling_pairs.png", "scaling_joints.png"]
     assert all(p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for p in written)
 
@@ -105,7 +105,7 @@ def test_breakdown_parts_replay_the_ticks_own_calls():
     scenario = Scenario.from_yaml(bench_breakdown.CONFIG)
     qp = make_solver(scenario, "qp", "daqp")
     parts = bench_breakdown.Parts(qp)
-    for q, twist, pose in benchmark.path_states(scenario, 40)[::8]:
+    for q, twist, pose in states.path_states(scenario, 40)[::8]:
         result = qp.step(q, twist, scenario.dt, target=pose)
         engine = qp.engine
         poses = qp.state.poses[engine._body_joint] @ engine._body_local
@@ -129,6 +129,6 @@ def test_latest_json_says_the_ticks_measured(tmp_path):
     states and says so; ``dampath bench`` refuses such --ticks before anything runs
     (tests/test_cli.py::test_every_command_checks_its_options_before_it_runs)."""
     short = Scenario.from_yaml(scenario_copy(tmp_path, rate_hz=10))
-    result = benchmark.measure(short, 200, block=40)
+    result = harness.measure(short, 200, block=40)
     assert short.ticks == 80 and result["ticks"] == 80
-    assert f"tick, 80 consecutive states of {short.source}" in benchmark.table(result)
+    assert f"tick, 80 consecutive states of {short.source}" in harness.table(result)

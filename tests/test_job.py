@@ -1,6 +1,7 @@
 """The whole nozzle-dam job (configs/install_dam.yaml and remove_dam.yaml): stages with their
 own payload, seated segments and safety distance, planned transfers, the per-segment
-summary; the planner, the posture term and the joint-space reference on their own."""
+summary; the posture term and the joint-space reference on their own (the planner:
+tests/test_planner.py)."""
 
 from __future__ import annotations
 
@@ -20,7 +21,6 @@ from dampath.errors import ConfigError, InputError, ScenarioError
 from dampath.job import Job, JobConfig, JointPath, run_job
 from dampath.objective import Posture
 from dampath.path import ToolPath
-from dampath.planner import Planner
 from dampath.report import summarize_job
 from dampath.results import result_folder
 from dampath.robots import load_robot
@@ -173,53 +173,7 @@ def test_the_command_line_refuses_a_bad_job_in_one_line(tmp_path, capsys):
     assert err.startswith("dampath: error:") and "\n" not in err and "start" in err
 
 
-# --- the planner, the posture term and the joint-space reference on their own -------------
-
-
-def wall_clearance(gap: bool):
-    """A 2-d point in [0, 1]^2 and a wall at x = 0.5 (width 0.1), open for y in (0.8, 1)
-    when ``gap``: the clearance is the distance to the wall (independent of the planner)."""
-
-    def clearance(q: np.ndarray) -> float:
-        x, y = q
-        dx = max(abs(x - 0.5) - 0.05, 0.0)
-        if gap and y > 0.8:
-            dy = y - 0.8
-            return float(math.hypot(dx, dy)) if dx > 0 else float(dy)
-        return float(dx)
-
-    return clearance
-
-
-def test_the_planner_finds_a_free_path_through_the_gap():
-    clearance = wall_clearance(gap=True)
-    planner = Planner(clearance, np.zeros(2), np.ones(2), 0.02, 0.01, step=0.01, extend=0.1)
-    start, goal = np.array([0.1, 0.1]), np.array([0.9, 0.1])
-    path = planner.plan(start, goal, seed=3)
-    assert np.array_equal(path[0], start) and np.array_equal(path[-1], goal)
-    for a, b in zip(path[:-1], path[1:], strict=True):  # every edge, densely, stays clear
-        for s in np.linspace(0.0, 1.0, 200):
-            assert clearance(a + s * (b - a)) > 0.02
-    assert max(q[1] for q in path) > 0.8  # it went through the gap
-    again = planner.plan(start, goal, seed=3)
-    assert all(np.array_equal(a, b) for a, b in zip(path, again, strict=True))
-
-
-def test_the_planner_says_when_there_is_no_path_or_the_start_is_not_free():
-    planner = Planner(
-        wall_clearance(gap=False),
-        np.zeros(2),
-        np.ones(2),
-        0.02,
-        0.01,
-        step=0.01,
-        extend=0.1,
-        iterations=300,
-    )
-    with pytest.raises(ScenarioError, match="no transfer found .* in 300 iterations"):
-        planner.plan(np.array([0.1, 0.1]), np.array([0.9, 0.1]))
-    with pytest.raises(ScenarioError, match=r"transfer start .* \(clearance 0.0000 m\)"):
-        planner.plan(np.array([0.5, 0.1]), np.array([0.9, 0.1]))
+# --- the posture term and the joint-space reference on their own -------------
 
 
 def test_posture_gradient_is_the_finite_difference_of_its_value():

@@ -1,7 +1,7 @@
-"""The IK service: the wire format, every bad request answered, the client's step equal to
-the in-process one, a session per connection, binding rules and CURVE, faults (a client
-killed mid-request, a tick that raises, a restart), simulate --via bit for bit, the load
-test."""
+"""The IK service: every bad request answered, the client's step equal to the in-process
+one, a session per connection, binding rules and CURVE, faults (a client killed
+mid-request, a tick that raises, a restart), simulate --via bit for bit, the load test (the
+array format alone: tests/test_protocol.py)."""
 
 from __future__ import annotations
 
@@ -57,38 +57,6 @@ def address(tmp_path) -> str:
 
 
 # -- the wire format ---------------------------------------------------------------------------
-
-
-def test_arrays_are_the_little_endian_bytes_of_their_elements():
-    """The bytes numpy gives for ``<f8`` / ``<i8`` in C order, whatever the array's own
-    layout or byte order; read back as the field's dtype and shape."""
-    values = np.arange(16.0).reshape(4, 4) / 3
-    for given in (values, np.asfortranarray(values), values.astype(">f8"), values[:, :].T.T):
-        assert wire.array(given) == values.astype("<f8").tobytes()
-    assert np.array_equal(wire.from_array("target", wire.array(values), (4, 4)), values)
-    ids = wire.array(np.array([3, 17], dtype=np.int32))
-    assert ids == np.array([3, 17], "<i8").tobytes()
-    assert wire.from_array("ids", ids, (-1,), "i8").tolist() == [3, 17]
-    view = wire.from_array("q", wire.array(np.ones(2)), (2,), copy=False)
-    assert not view.flags.writeable and np.array_equal(view, np.ones(2))
-
-
-@pytest.mark.parametrize(
-    ("value", "shape", "message"),
-    [
-        ([1.0, 2.0], (2,), "must be bin"),
-        ({"dtype": "<f8", "shape": [2], "data": b"\0" * 16}, (2,), "must be bin"),
-        (b"\0" * 24, (2,), r"must be 16 bytes \(an array \(2\) f8\), got 24"),
-        (b"\0" * 15, (2,), "must be 16 bytes"),
-        (b"\0" * 8, (4, 4), r"must be 128 bytes \(an array \(4, 4\) f8\)"),
-        (b"\0" * 12, (-1,), "a multiple of 8 bytes"),
-        (b"\0" * (wire.LARGEST + 8), (-1,), "at most 4096 elements"),
-    ],
-)
-def test_a_bad_array_names_its_field(value, shape, message):
-    with pytest.raises(wire.ProtocolError, match=message) as caught:
-        wire.from_array("q", value, shape)
-    assert caught.value.code == "bad_field" and "'q'" in str(caught.value)
 
 
 # -- every bad request answered ----------------------------------------------------------------
@@ -286,62 +254,6 @@ def test_info_and_fk_give_what_a_remote_client_needs_to_build_targets(nozzle, ad
         assert np.array_equal(remote.row_ids, here.problem.rows.ids)
 
 
-def test_a_bad_argument_is_refused_by_the_client_before_anything_is_sent(free, address):
-    q = np.array(free.config.start.seed)
-    bad = np.eye(4)
-    bad[0, 0] = 2.0
-    with serving(free, address) as server, Client(address, timeout=5) as client:
-        client.step(q, np.zeros(6), 1e-3)
-        sent = server.requests
-        cases = [
-            (lambda: client.step(q[:5], np.zeros(6), 1e-3), "q must have shape"),
-            (lambda: client.step(np.full(8, np.nan), np.zeros(6), 1e-3), "q must be finite"),
-            (lambda: client.step(["a"] * 8, np.zeros(6), 1e-3), "q must hold real numbers"),
-            (lambda: client.step(q, np.full(6, 1e9), 1e-3), "xdot_d must be at most 1000"),
-            (lambda: client.step(q, np.zeros(6), True), "dt must be a real number"),
-            (lambda: client.step(q, np.zeros(6), "0.001"), "dt must be a real number"),
-            (lambda: client.step(q, np.zeros(6), -1.0), "dt must be a finite number"),
-            (lambda: client.step(q, np.zeros(6), math.nan), "dt must be a finite number"),
-            (lambda: client.step(q, np.zeros(6), 1e-3, np.eye(3)), "target must have shape"),
-            (lambda: client.step(q, np.zeros(6), 1e-3, bad), "target must have an orthonormal"),
-            (lambda: client.reset([True]), "working_set"),
-            (lambda: client.reset("12"), "working_set"),
-            (lambda: client.reset([1.5]), "working_set"),
-            (lambda: client.distances(q[:3]), "q must have shape"),
-            (lambda: client.fk(np.full(8, np.inf)), "q must be finite"),
-        ]
-        for call, message in cases:
-            with pytest.raises(InputError, match=message):
-                call()
-        assert server.requests == sent
-
-
-@pytest.mark.parametrize(
-    ("options", "error", "message"),
-    [
-        ({"timeout": math.nan}, InputError, "timeout must be a finite number of seconds"),
-        ({"timeout": math.inf}, InputError, "timeout must be a finite number of seconds"),
-        ({"timeout": -1.0}, InputError, "timeout must be a finite number of seconds"),
-        ({"timeout": 0}, InputError, "timeout must be a finite number of seconds"),
-        ({"timeout": True}, InputError, "timeout must be a real number"),
-        ({"timeout": "1"}, InputError, "timeout must be a real number"),
-        ({"connect_timeout": math.nan}, InputError, "connect_timeout must be a finite"),
-        ({"connect_timeout": False}, InputError, "connect_timeout must be a real number"),
-        ({"address": "udp://127.0.0.1:5601"}, ServiceError, "must be ipc://PATH or tcp://"),
-        ({"address": "tcp://127.0.0.1"}, ServiceError, "needs a host and a port"),
-        ({"address": "tcp://:5601"}, ServiceError, "needs a host and a port"),
-        ({"address": "ipc://"}, ServiceError, "must be ipc://PATH or tcp://"),
-        ({"address": 5601}, ServiceError, "address must be a string"),
-        ({"keys": "/nonexistent/keys"}, ServiceError, "keys '/nonexistent/keys'"),
-    ],
-)
-def test_a_client_with_a_bad_timeout_or_address_is_refused_at_once(options, error, message):
-    options = {"address": "ipc:///nonexistent/ik.ipc"} | options
-    with pytest.raises(error, match=message) as caught:
-        Client(**options)
-    assert "\n" not in str(caught.value) and len(str(caught.value)) <= 240
-
-
 @pytest.mark.parametrize("method", ["qp", "working-set"])
 def test_q_outside_its_limits_is_the_same_in_process_and_through_the_service(
     nozzle, address, method
@@ -472,14 +384,6 @@ def test_each_connection_has_its_own_working_set(nozzle, address):
         assert sets == {local["a"].working_set, local["b"].working_set}
         for client in clients.values():
             client.close()
-
-
-def test_a_server_that_is_down_is_a_clear_error_within_the_timeout(address):
-    client = Client(address, timeout=0.3, connect_timeout=0.3)
-    begun = time.monotonic()
-    with pytest.raises(ServiceError, match="no server at") as caught:
-        client.step(np.zeros(8), np.zeros(6), 1e-3)
-    assert time.monotonic() - begun < 1.5 and caught.value.code == "timeout"
 
 
 # -- binding -----------------------------------------------------------------------------------

@@ -1,6 +1,9 @@
 """The ``dampath`` command line. The only module that knows about argv and exit codes.
 
 Any :class:`dampath.DampathError` is printed as one line on stderr with exit code 2.
+
+Its size (over 400 lines): every subcommand's arguments, their checks before a run, and
+its output live here, because this is the only module that knows the command line.
 """
 
 from __future__ import annotations
@@ -198,15 +201,15 @@ def job_table(summary: dict) -> str:
 
 def bench(args: argparse.Namespace) -> str:
     """Run the tick benchmark; write its files; its table."""
-    from dampath import benchmark
+    from dampath.bench import harness
 
     if args.ticks is not None and args.ticks < 10:
         raise ScenarioError(f"--ticks must be at least 10, got {args.ticks}")
     readme = Path(args.readme) if args.readme else None
-    result = benchmark.run(
+    result = harness.run(
         Path(args.config), args.ticks, Path(args.out), readme, not args.no_scaling, args.force
     )
-    return benchmark.table(result) + f"\nwrote {Path(args.out) / 'latest.json'}"
+    return harness.table(result) + f"\nwrote {Path(args.out) / 'latest.json'}"
 
 
 def _figures():
@@ -341,14 +344,13 @@ def _job_viewer():
     """A job folder's viewer.html text, or a one-line error when the viewer extra is
     missing."""
     try:
-        from dampath.recording import load_job_recording
-        from dampath.viewer import page
+        from dampath.viewer import job_page
     except ImportError as exc:
         raise ScenarioError(
             f"the viewer needs the viewer extra ({exc.name} is missing): "
             f"pip install 'dampath[viewer]'"
         ) from None
-    return lambda folder, fps: page(load_job_recording(folder, fps))
+    return job_page
 
 
 def animate(args: argparse.Namespace) -> str:

@@ -14,6 +14,9 @@ kinematics and the self-motion pulled to it by a :class:`~dampath.objective.Post
 Each stage is run as a :class:`~dampath.scenario.Scenario` (``simulate``); START (section
 3.3) runs at the first stage's start, and every later stage starts from where the last one
 ended, its W(0) the QP's active set there (row ids change with the scene).
+
+Its size (over 400 lines): the job file's schema and its checks, and the stage's scene
+and settings built from them as the job runs, are one unit.
 """
 
 from __future__ import annotations

@@ -5,6 +5,9 @@ Frames are taken by time, never by tick count: frame k shows the run at ``t = k 
 (s), ``round(duration * fps)`` frames in all, each the configuration of the tick nearest
 its time. A frame's active rows and clearance are those of the tick that reached that
 configuration (at ``t = 0``, START's working set and clearance).
+
+Its size (over 400 lines): two kinds of folder (a run's, a job's), every file of them
+checked as it is read; the checks are most of it.
 """
 
 from __future__ import annotations

@@ -14,6 +14,10 @@ Requests are answered one at a time, in order of arrival. A reply to a client th
 is dropped by ZeroMQ; nothing waits for it. Whatever a request holds, it gets a reply: a
 malformed one an error naming the problem, a tick that raises an error reply with the
 error's type and message, and the server goes on.
+
+Its size (over 400 lines): the sessions' lives (the socket monitor's connections, the
+fds each message carries, the grace) and the handlers share one server's state; binding
+and CURVE are the rest.
 """
 
 from __future__ import annotations

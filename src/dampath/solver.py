@@ -17,6 +17,8 @@ anything is computed (real, finite numbers in range, of the right shape, in any 
 call that raises leaves what the solver carries from tick to tick (the working set, the
 warm start) as it was, and a solver serves one call at a time: a call made while another
 runs (from a second thread) raises :class:`~dampath.errors.ConcurrencyError`.
+
+Its size (over 400 lines): what both methods share, each check beside what it guards.
 """
 
 from __future__ import annotations

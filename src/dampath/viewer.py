@@ -27,7 +27,7 @@ import umsgpack
 from meshcat.path import Path as MeshcatPath
 
 from dampath.meshes import Mesh, body_poses, part_meshes
-from dampath.recording import Recording, Track
+from dampath.recording import Recording, Track, load_job_recording
 from dampath.state import TickState
 from dampath.style import JOINT_WARNING, PART_COLOURS, PART_WARNING, PAYLOAD, ROBOT, caption
 
@@ -50,6 +50,11 @@ def page(recording: Recording) -> str:
         .replace("{{meshcat}}", script.read_text(encoding="utf-8"))
         .replace("{{data}}", json.dumps(data).replace("</", "<\\/"))
     )
+
+
+def job_page(folder: Path, fps: float) -> str:
+    """viewer.html of the job folder ``folder`` (:func:`page` of its recording at ``fps``)."""
+    return page(load_job_recording(folder, fps))
 
 
 def _encode(command: dict) -> str:

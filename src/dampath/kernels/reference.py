@@ -1,6 +1,7 @@
 """The tick's numeric kernels in numpy: the reference that the native kernels
 (:mod:`dampath.kernels._native`) are tested against, and the fallback where those are not
-built. Same signatures, same results (to rounding)."""
+built. Same signatures, same results (to rounding). Its size: the twin of every native
+kernel, in one file as the native ones are."""
 
 from __future__ import annotations
 

@@ -12,6 +12,8 @@ faces are chords of the true surface: they stand in front of it by at most
 ``facet_tolerance``, never behind it, so the distances are conservative and exact to that
 tolerance (see ``docs/scene.md``). Frames: ``manway`` and ``nozzle`` at the centre of each
 bore's mouth.
+
+Its size (over 400 lines): one plant's schema, its geometric checks and its tiling.
 """
 
 from __future__ import annotations
