@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 from dampath import protocol as wire
+from dampath.cli import FLAGS
 from dampath.client import RemoteResult
 from dampath.scenario import Scenario
 from dampath.service import Server
@@ -40,10 +41,11 @@ def serving(
 
 def server_of(scenario: Scenario, method: str, address: str | None, **options) -> Server:
     """The service of ``scenario``'s robot, scene and IK settings, as ``dampath serve``
-    builds it."""
+    builds it (its messages naming the command line's flags)."""
     robot, scene, config = scenario.robot, scenario.scene, scenario.ik_config
     name, rate = scenario.source.name, scenario.config.rate_hz
-    return Server(robot, scene, config, method, None, address, name=name, rate_hz=rate, **options)
+    options = {"name": name, "rate_hz": rate, "names": FLAGS} | options
+    return Server(robot, scene, config, method, None, address, **options)
 
 
 def start_serving(config: Path, address: str, *extra: str) -> subprocess.Popen:

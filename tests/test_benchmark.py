@@ -12,6 +12,7 @@ import pytest
 
 from conftest import CONFIGS, scenario_copy
 from dampath.bench import harness, scaling, states
+from dampath.bench.readme import replace_section
 from dampath.cli import main
 from dampath.distances.narrow_phase import cpp_chosen
 from dampath.results import survey
@@ -41,7 +42,7 @@ def test_table_and_markdown_hold_every_row(result, tmp_path):
         assert row["name"] in table and f"| {row['name']} |" in markdown
     readme = tmp_path / "README.md"
     readme.write_text("# B\n<!-- bench:begin -->\nold\n<!-- bench:end -->\ntail\n")
-    readme.replace_section(readme, markdown)
+    replace_section(readme, markdown)
     text = readme.read_text()
     assert "old" not in text and text.endswith("<!-- bench:end -->\ntail\n")
     assert "| dampath QP (daqp) |" in text

@@ -41,6 +41,19 @@ from dampath.scenario import Scenario, check_held
 from dampath.scenes import load_scene
 from dampath.simulate import run as run_scenario
 
+#: What the library's messages call the options the command line gives it: its flags.
+FLAGS = {
+    "out": "--out",
+    "force": "--force",
+    "ticks": "--ticks",
+    "readme": "--readme",
+    "max_clients": "--max-clients",
+    "allow_remote": "--allow-remote",
+    "keys": "--keys",
+    "keygen": "dampath serve --keygen DIR",
+    "method": "--method",
+}
+
 
 def robot_from_argument(spec: str, tool_frame: str | None) -> Robot:
     """A built-in robot by name, or a URDF file path (which then needs ``tool_frame``)."""
@@ -133,7 +146,7 @@ def simulate(args: argparse.Namespace) -> tuple[str, int]:
     scenario = Scenario.from_yaml(args.config)
     methods = ["qp", "working-set"] if args.method == "both" else [args.method]
     remote = _remote(args, scenario, methods) if args.via else None
-    with result_folder(Path(args.out), "simulate", args.force) as staging:
+    with result_folder(Path(args.out), "simulate", args.force, names=FLAGS) as staging:
         start, runs = run_scenario(scenario, methods, args.solver, _progress(args.quiet), remote)
         robot = scenario.robot
         verdicts = [judge(run, robot, scenario) for run in runs]
@@ -163,7 +176,7 @@ def job(args: argparse.Namespace) -> tuple[str, int]:
     viewer = _job_viewer() if args.animate else None
     loaded = Job.from_yaml(args.config)
     methods = ["qp", "working-set"] if args.method == "both" else [args.method]
-    with result_folder(Path(args.out), "job", args.force) as staging:
+    with result_folder(Path(args.out), "job", args.force, names=FLAGS) as staging:
         start, stages = run_job(loaded, methods, _progress(args.quiet))
         summary = summarize_job(loaded, start, stages)
         write_job(staging, stages, summary)
@@ -207,8 +220,9 @@ def bench(args: argparse.Namespace) -> str:
         raise ScenarioError(f"--ticks must be at least 10, got {args.ticks}")
     readme = Path(args.readme) if args.readme else None
     result = harness.run(
-        Path(args.config), args.ticks, Path(args.out), readme, not args.no_scaling, args.force
-    )
+        Path(args.config), args.ticks, Path(args.out), readme, not args.no_scaling, args.force,
+        names=FLAGS,
+    )  # fmt: skip
     return harness.table(result) + f"\nwrote {Path(args.out) / 'latest.json'}"
 
 
@@ -277,6 +291,7 @@ def serve(args: argparse.Namespace) -> str:
                 allow_remote=args.allow_remote,
                 keys=Path(args.keys) if args.keys else None,
                 max_clients=args.max_clients,
+                names=FLAGS,
             )
         if not stopping.signal:
             backend = server.info["backend"] or "its own solver"

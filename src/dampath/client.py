@@ -359,7 +359,7 @@ def check_serves(
     where = f"the service ({info['scenario']}, {info['method']}, {info['backend'] or '-'})"
     if len(methods) != 1 or methods[0] != info["method"]:
         raise errors.ScenarioError(
-            f"{where} runs {info['method']} only; --method {' and '.join(methods)}"
+            f"{where} runs {info['method']} only, not {' and '.join(methods)}"
         )
     if backend is not None and backend != info["backend"]:
         raise errors.ScenarioError(f"{where} solves with {info['backend']}, not {backend}")

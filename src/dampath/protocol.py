@@ -302,7 +302,7 @@ def check_address(address: object) -> str:
 
 
 #: What to do when the default address cannot be used.
-OWN_ADDRESS = "or give one (dampath serve --bind, Client(address))"
+OWN_ADDRESS = "or give the server and its clients an address of your own"
 
 
 def default_address() -> str:

@@ -1,5 +1,5 @@
-"""Results folders: what dampath writes into ``--out`` (and ``dampath animate`` into a run's
-folder), and the one way it writes there.
+"""Results folders: what dampath writes into an ``out`` folder (and ``dampath animate``
+into a run's folder), and the one way it writes there.
 
 A results folder holds dampath's files and a marker, ``.dampath-results.json``: the dampath
 version, the kind of run (``simulate``, ``job`` or ``bench``) and the manifest, each file
@@ -47,7 +47,7 @@ MAX_MARKER_BYTES = 1_000_000
 #: The pictures of a run (``simulate --animate``, ``dampath animate``).
 PICTURES = ("viewer.html", "frame.png", "animation.gif", "animation.mp4")
 #: What each kind of run may write into its folder: a file of one of these names that is
-#: not dampath's is refused before the run, even with ``--force``.
+#: not dampath's is refused before the run, even with ``force``.
 WRITES = {
     "simulate": (
         "trajectory.csv",
@@ -154,41 +154,50 @@ def _names(names: tuple[str, ...] | list[str], limit: int = 4) -> str:
     return shown + (f" and {len(names) - limit} more" if len(names) > limit else "")
 
 
+#: How the messages name ``out`` and ``force``; a caller that calls them otherwise passes its
+#: own names (the CLI: ``--out``, ``--force``).
+NAMES = {"out": "out", "force": "force=True"}
+
+
 def check_out(
-    out: Path, kind: str, force: bool = False, adds: tuple[str, ...] | None = None
+    out: Path,
+    kind: str,
+    force: bool = False,
+    adds: tuple[str, ...] | None = None,
+    names: dict[str, str] = NAMES,
 ) -> Survey | None:
     """Whether a run of ``kind`` may write into ``out``: a new or empty folder, or one that
     holds only a dampath run (and results folders of its own), or, with ``force``, any
     folder; with ``adds`` (the names of the files to add), a results folder of ``kind``,
     whatever else it holds. Either way no file of a name to be written may be the user's.
-    None for a new folder; a ScenarioError otherwise."""
+    None for a new folder; a ScenarioError otherwise, naming the parameters by ``names``."""
+    where = f"{names['out']} {str(out)!r}"
     if adds is not None:
         found = survey(out) if out.is_dir() else None
         if found is None or found.kind != kind:
             raise ScenarioError(f"{str(out)!r} holds no run of dampath {kind} (no valid {MARKER})")
     elif not out.exists():
         if out.is_symlink():
-            raise ScenarioError(f"--out {str(out)!r} is a link to nothing")
+            raise ScenarioError(f"{where} is a link to nothing")
         return None
     elif not out.is_dir():
-        raise ScenarioError(f"--out {str(out)!r} is a file, not a folder")
+        raise ScenarioError(f"{where} is a file, not a folder")
     else:
         try:
             found = survey(out)
         except OSError as exc:
-            raise ScenarioError(f"--out {str(out)!r} cannot be read: {exc.strerror}") from None
+            raise ScenarioError(f"{where} cannot be read: {exc.strerror}") from None
         if found.foreign and not force:
             raise ScenarioError(
-                f"--out {str(out)!r} holds files dampath did not write "
-                f"({_names(found.foreign)}): choose another folder, or pass --force to write "
-                f"beside them"
+                f"{where} holds files dampath did not write ({_names(found.foreign)}): "
+                f"choose another folder, or pass {names['force']} to write beside them"
             )
     clash = sorted(set(found.foreign) & {*(WRITES[kind] if adds is None else adds), MARKER})
     if clash:
         raise ScenarioError(
             f"{str(out)!r}: {_names(clash)} there {'is' if len(clash) == 1 else 'are'} "
             f"not dampath's (or changed since), and dampath never replaces a file it did not "
-            f"write, even with --force: move it, or choose another folder"
+            f"write, even with {names['force']}: move it, or choose another folder"
         )
     return found
 
@@ -218,7 +227,11 @@ def _make(out: Path) -> list[Path]:
 
 @contextmanager
 def result_folder(
-    out: Path, kind: str, force: bool = False, adds: tuple[str, ...] | None = None
+    out: Path,
+    kind: str,
+    force: bool = False,
+    adds: tuple[str, ...] | None = None,
+    names: dict[str, str] = NAMES,
 ) -> Iterator[Path]:
     """A staging folder to write a run of ``kind`` into, committed to ``out`` when the block
     ends normally (see the module docstring); on any error or interrupt before the commit
@@ -228,7 +241,7 @@ def result_folder(
     it may write), ``out`` must be a results folder of ``kind``; its files stay, and the
     staged ones join them."""
     out = Path(out)
-    check_out(out, kind, force, adds)
+    check_out(out, kind, force, adds, names)
     created: list[Path] = []
     staging: Path | None = None
     try:
@@ -239,7 +252,7 @@ def result_folder(
                 staging.chmod(0o755)  # mkdtemp makes a folder only its owner can enter
             except OSError as exc:
                 raise ScenarioError(
-                    f"--out {str(out)!r} cannot be written: {exc.strerror}"
+                    f"{names['out']} {str(out)!r} cannot be written: {exc.strerror}"
                 ) from None
         yield staging
         with _signals_ignored():

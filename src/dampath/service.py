@@ -62,6 +62,15 @@ EVENTS = zmq.EVENT_ACCEPTED | zmq.EVENT_DISCONNECTED
 EVENT = struct.Struct("=HI")
 
 
+#: What the messages call the server's options; ``dampath serve`` passes its flags.
+NAMES = {
+    "max_clients": "max_clients",
+    "allow_remote": "allow_remote",
+    "keys": "keys",
+    "keygen": "dampath.service.keygen(DIR)",
+}
+
+
 @dataclass(slots=True)
 class Session:
     """One client's solver, its number (the n-th session this server opened), its
@@ -86,7 +95,7 @@ class Server:
     server key pair is used and whose ``authorized/`` public keys may connect (CURVE).
     ``max_clients`` sessions at once; a session outlives its connection by ``grace`` s; a
     peer that answers no ZeroMQ heartbeat for ``heartbeat`` s (pings every third of it)
-    is disconnected.
+    is disconnected. ``names``: what the messages call the options (the CLI: its flags).
     """
 
     def __init__(
@@ -105,9 +114,11 @@ class Server:
         max_clients: int = 8,
         grace: float = 5.0,
         heartbeat: float = 3.0,
+        names: dict[str, str] = NAMES,
     ) -> None:
         self.address = address or protocol.default_address()
-        check_address(self.address, allow_remote, keys)
+        self.names = names
+        check_address(self.address, allow_remote, keys, names)
         if max_clients < 1:
             raise ServiceError(f"max_clients must be at least 1, got {max_clients}")
         self.robot, self.scene, self.config = robot, scene, config
@@ -135,7 +146,7 @@ class Server:
             self.socket.setsockopt(zmq.HEARTBEAT_TIMEOUT, max(1, round(heartbeat * 1000)))
             self.monitor = _monitor(self.context, self.socket)
             if keys:
-                self._authenticator = _secure(self.context, self.socket, keys)
+                self._authenticator = _secure(self.context, self.socket, keys, names)
             bind(self.socket, self.address)
             self._bound = True
         except BaseException:
@@ -256,7 +267,7 @@ class Server:
                 raise ProtocolError(
                     "busy",
                     f"{len(self.sessions)} clients are connected, the most this server takes "
-                    "(--max-clients)",
+                    f"({self.names['max_clients']})",
                 )
             del self.sessions[min(gone)[1]]  # the longest gone makes room
         self.opened += 1
@@ -466,20 +477,22 @@ HANDLERS: dict[str, Callable[[Server, IKSolver, dict], dict]] = {
 }
 
 
-def check_address(address: str, allow_remote: bool, keys: Path | None) -> None:
+def check_address(
+    address: str, allow_remote: bool, keys: Path | None, names: dict[str, str] = NAMES
+) -> None:
     """``ipc://PATH`` or ``tcp://HOST:PORT`` (:func:`dampath.protocol.check_address`), HOST a
     loopback address unless ``allow_remote``, which needs CURVE ``keys``; else ServiceError."""
     if allow_remote and keys is None:
         raise ServiceError(
-            "--allow-remote needs CURVE keys: make them with 'dampath serve --keygen DIR', "
-            "then pass --keys DIR"
+            f"{names['allow_remote']} needs CURVE keys: make them with {names['keygen']}, "
+            f"then pass {names['keys']} DIR"
         )
     protocol.check_address(address)
     host = address[6:].rpartition(":")[0]
     if address.startswith("tcp://") and not allow_remote and not _loopback(host.strip("[]")):
         raise ServiceError(
             f"address {address!r} is not a loopback address: the service binds to "
-            "127.0.0.1 or ::1 only, unless --allow-remote (with CURVE keys)"
+            f"127.0.0.1 or ::1 only, unless {names['allow_remote']} (with CURVE keys)"
         )
 
 
@@ -555,14 +568,16 @@ def keygen(folder: Path) -> list[Path]:
     return sorted(p for p in folder.rglob("*.key*"))
 
 
-def _secure(context: zmq.Context, sock: zmq.Socket, keys: Path):
+def _secure(context: zmq.Context, sock: zmq.Socket, keys: Path, names: dict[str, str]):
     """CURVE on ``sock``: the server's key pair from ``keys``, clients in ``keys/authorized``."""
     import zmq.auth
     from zmq.auth.thread import ThreadAuthenticator
 
     secret, authorized = Path(keys) / "server.key_secret", Path(keys) / "authorized"
     if not secret.is_file() or not authorized.is_dir():
-        raise ServiceError(f"--keys {str(keys)!r} holds no server.key_secret and authorized/")
+        raise ServiceError(
+            f"{names['keys']} {str(keys)!r} holds no server.key_secret and authorized/"
+        )
     public, private = zmq.auth.load_certificate(str(secret))
     authenticator = ThreadAuthenticator(context)
     authenticator.start()

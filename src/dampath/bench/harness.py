@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 import qpsolvers
 
-from dampath import kernels
+from dampath import kernels, results
 from dampath.bench.peers import NativeFloor, dampath_tick, pink_tick
 from dampath.bench.readme import check_readme, replace_section
 from dampath.bench.scaling import plot_scaling, scaling_joints, scaling_pairs
@@ -226,6 +226,10 @@ def markdown(result: dict) -> str:
     return "\n".join(lines)
 
 
+#: How the messages name the parameters of :func:`run`; the CLI passes its flags.
+NAMES = {**results.NAMES, "ticks": "ticks", "readme": "readme"}
+
+
 def run(
     scenario_path: Path,
     ticks: int | None,
@@ -233,6 +237,7 @@ def run(
     readme: Path | None,
     scaling: bool = True,
     force: bool = False,
+    names: dict[str, str] = NAMES,
 ) -> dict:
     """The whole benchmark: the table's rows, the scaling studies, the files, written into
     ``out`` as a results folder of kind ``bench`` (:func:`dampath.results.result_folder`:
@@ -240,17 +245,19 @@ def run(
     ``ticks`` consecutive states (None: the scenario's whole path; the longer, the steadier
     a p99 on a shared machine). What cannot be used is refused before anything is timed:
     more ticks than the path has states, an ``out`` that cannot take the run, a ``readme``
-    without a bench section to update (:func:`check_readme`)."""
+    without a bench section to update (:func:`check_readme`); the messages name the
+    parameters by ``names`` (the CLI: its flags)."""
     scenario = Scenario.from_yaml(scenario_path)
     if ticks is not None and not 1 <= ticks <= scenario.ticks:
         raise ScenarioError(
-            f"--ticks {ticks}: the path of {scenario.source.name} has {scenario.ticks} states "
-            f"(one per tick at {scenario.config.rate_hz:g} Hz); give at most that"
+            f"{names['ticks']} {ticks}: the path of {scenario.source.name} has "
+            f"{scenario.ticks} states (one per tick at {scenario.config.rate_hz:g} Hz); give "
+            "at most that"
         )
     ticks = scenario.ticks if ticks is None else ticks
     if readme is not None:
-        check_readme(readme)
-    with result_folder(out, "bench", force) as staging:
+        check_readme(readme, "bench", names["readme"])
+    with result_folder(out, "bench", force, names=names) as staging:
         result = measure(scenario, ticks)
         if scaling:
             states = path_states(scenario, min(ticks, 1000) + 50)

@@ -12,11 +12,12 @@ def _markers(name: str) -> tuple[str, str]:
     return f"<!-- {name}:begin -->", f"<!-- {name}:end -->"
 
 
-def check_readme(readme: Path, name: str = "bench") -> None:
+def check_readme(readme: Path, name: str = "bench", what: str = "readme") -> None:
     """``readme`` must be a UTF-8 text file holding a section ``<!-- NAME:begin -->`` ...
-    ``<!-- NAME:end -->`` (in that order) and be writable; else a ScenarioError."""
+    ``<!-- NAME:end -->`` (in that order) and be writable; else a ScenarioError naming it
+    as ``what``."""
     begin, end = _markers(name)
-    where = f"--readme {str(readme)!r}"
+    where = f"{what} {str(readme)!r}"
     if not readme.is_file():
         raise ScenarioError(f"{where} is not a file" if readme.exists() else f"{where} is missing")
     try:
