@@ -579,7 +579,8 @@ def test_the_latency_benchmark_runs_and_reports_its_ratio(tmp_path):
     ]
     for row in rows:
         assert set(row["ratio"]) == {"median", "p95", "p99"} and row["ratio"]["median"] > 0
-        assert row["bytes"]["request"] > 300 and row["bytes"]["reply"] > 500
+        assert row["bytes"]["request"] == 16 + 8 * (8 + 7 + 16)  # a step frame with a target
+        assert row["bytes"]["reply"] > 500
     assert TARGET == 1.5
 
 
