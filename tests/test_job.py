@@ -290,7 +290,7 @@ def test_the_job_viewer_draws_the_robot_and_the_segment_offline(tmp_path):
     segment; the recording puts each segment on the tool while held (the tool's pose at
     the frame's q, composed with the grip) and hides the ones not yet taken."""
     from dampath.recording import load_job_recording
-    from test_animate import CHROMIUM, hsv, open_in_chromium
+    from test_viewer import CHROMIUM, hsv, open_in_chromium
 
     out = tmp_path / "out"
     assert main(["job", short_job(tmp_path, 2.0), "--out", str(out), "--quiet", "--animate"]) == 0
