@@ -304,7 +304,7 @@ ANIMATE_FPS = 5.0
 
 
 @pytest.fixture(scope="session")
-def animated_run(tmp_path_factory):
+def run(tmp_path_factory):
     """The nozzle-dam scenario at 50 Hz, both methods, simulated with --animate: made once
     for the picture tests."""
     from dampath.cli import main
@@ -317,3 +317,21 @@ def animated_run(tmp_path_factory):
         + ["--out", str(out), "--quiet", "--no-figures"]
     )
     return out
+
+
+@pytest.fixture(scope="module")
+def nozzle() -> Scenario:
+    """The nozzle-dam scenario (the service's tests, the client's)."""
+    return Scenario.from_yaml(CONFIGS / "nozzle_dam.yaml")
+
+
+@pytest.fixture(scope="module")
+def free() -> Scenario:
+    """The KAEROT in free space (a box out of reach)."""
+    return Scenario.from_yaml(CONFIGS / "free_space.yaml")
+
+
+@pytest.fixture
+def address(tmp_path) -> str:
+    """An ipc address in the test's own folder."""
+    return f"ipc://{tmp_path / 'ik.ipc'}"

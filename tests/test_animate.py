@@ -29,11 +29,6 @@ from dampath.style import JOINT_WARNING, PART_WARNING  # noqa: E402
 FPS = ANIMATE_FPS
 
 
-@pytest.fixture
-def run(animated_run):
-    return animated_run
-
-
 def look_at(eye: np.ndarray, target: np.ndarray, points: np.ndarray, size=(800, 600), fov=60.0):
     """Pixel (x right, y down) of world points seen by a pinhole camera, z up: written here
     again, apart from dampath.animate.Camera."""

@@ -12,23 +12,11 @@ import pytest
 zmq = pytest.importorskip("zmq", reason="the service extra (dampath[service]) is not installed")
 msgpack = pytest.importorskip("msgpack")
 
-from conftest import CONFIGS  # noqa: E402
 from dampath import InputError, ServiceError  # noqa: E402
 from dampath.client import Client  # noqa: E402
-from dampath.scenario import Scenario  # noqa: E402
 from service_helpers import (  # noqa: E402
     serving,
 )
-
-
-@pytest.fixture(scope="module")
-def free() -> Scenario:
-    return Scenario.from_yaml(CONFIGS / "free_space.yaml")
-
-
-@pytest.fixture
-def address(tmp_path) -> str:
-    return f"ipc://{tmp_path / 'ik.ipc'}"
 
 
 def test_a_bad_argument_is_refused_by_the_client_before_anything_is_sent(free, address):

@@ -13,13 +13,6 @@ Image = pytest.importorskip("PIL.Image")
 from conftest import ANIMATE_FPS  # noqa: E402
 from dampath.recording import load_recording, warnings  # noqa: E402
 
-
-@pytest.fixture
-def run(animated_run):
-    """The nozzle-dam scenario at 50 Hz, both methods, simulated with --animate (conftest)."""
-    return animated_run
-
-
 FPS = ANIMATE_FPS
 
 

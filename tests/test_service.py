@@ -41,21 +41,6 @@ from service_helpers import (  # noqa: E402
 NOZZLE = CONFIGS / "nozzle_dam.yaml"
 
 
-@pytest.fixture(scope="module")
-def nozzle() -> Scenario:
-    return Scenario.from_yaml(NOZZLE)
-
-
-@pytest.fixture(scope="module")
-def free() -> Scenario:
-    return Scenario.from_yaml(CONFIGS / "free_space.yaml")
-
-
-@pytest.fixture
-def address(tmp_path) -> str:
-    return f"ipc://{tmp_path / 'ik.ipc'}"
-
-
 # -- the wire format ---------------------------------------------------------------------------
 
 

@@ -28,27 +28,12 @@ from conftest import CONFIGS  # noqa: E402
 from dampath import ServiceError  # noqa: E402
 from dampath import protocol as wire  # noqa: E402
 from dampath.client import Client  # noqa: E402
-from dampath.scenario import Scenario, make_solver  # noqa: E402
+from dampath.scenario import make_solver  # noqa: E402
 from service_helpers import request, server_of, serving, start_serving  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 NOZZLE = CONFIGS / "nozzle_dam.yaml"
 FREE = CONFIGS / "free_space.yaml"
-
-
-@pytest.fixture(scope="module")
-def nozzle() -> Scenario:
-    return Scenario.from_yaml(NOZZLE)
-
-
-@pytest.fixture(scope="module")
-def free() -> Scenario:
-    return Scenario.from_yaml(FREE)
-
-
-@pytest.fixture
-def address(tmp_path) -> str:
-    return f"ipc://{tmp_path / 'ik.ipc'}"
 
 
 def until(condition, seconds: float = 30.0) -> bool:
