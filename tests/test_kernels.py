@@ -690,7 +690,12 @@ def _reply(rng, n, a, k, names):
 @given(
     seeds,
     st.integers(0, 9),
-    st.lists(st.text(st.characters(blacklist_characters="\0"), max_size=12), max_size=5),
+    st.lists(
+        st.text(
+            st.characters(blacklist_categories=("Cs",), blacklist_characters="\0"), max_size=12
+        ),
+        max_size=5,
+    ),
     st.integers(0, 40),
     st.sampled_from(["whole", "cut", "flip", "noise"]),
 )

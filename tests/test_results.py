@@ -221,9 +221,10 @@ def test_every_exit_path_leaves_the_folder_as_it_was(tmp_path, exit_, where):
 
 def test_a_signal_during_the_commit_does_not_stop_it(tmp_path, monkeypatch):
     """SIGINT and SIGTERM sent while the files are renamed in: the commit completes, then
-    the handlers are as they were."""
+    the handlers are as they were (a handler of the test's own, whatever this process
+    started with: a shell's background job starts with SIGINT ignored)."""
     real = os.replace
-    sent = []
+    sent, caught = [], []
 
     def replace(a, b):
         if not sent:
@@ -232,14 +233,23 @@ def test_a_signal_during_the_commit_does_not_stop_it(tmp_path, monkeypatch):
                 os.kill(os.getpid(), number)
         real(a, b)
 
-    monkeypatch.setattr(os, "replace", replace)
-    out = tmp_path / "out"
-    with result_folder(out, "job") as staging:
-        for name in WRITES["job"]:
-            (staging / name).write_text(name)
-    assert sent and set(read_marker(out).files) == set(WRITES["job"])
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
-    assert signal.getsignal(signal.SIGTERM) in (signal.SIG_DFL, None)
+    def handler(number, frame):
+        caught.append(number)
+
+    numbers = (signal.SIGINT, signal.SIGTERM)
+    before = {number: signal.signal(number, handler) for number in numbers}
+    try:
+        monkeypatch.setattr(os, "replace", replace)
+        out = tmp_path / "out"
+        with result_folder(out, "job") as staging:
+            for name in WRITES["job"]:
+                (staging / name).write_text(name)
+        assert sent and set(read_marker(out).files) == set(WRITES["job"])
+        assert all(signal.getsignal(number) is handler for number in numbers)
+        assert caught == []  # ignored while the files were renamed in
+    finally:
+        for number, previous in before.items():
+            signal.signal(number, previous)
 
 
 @pytest.mark.parametrize("fails", [0, 1, 2])
