@@ -134,6 +134,24 @@ def test_a_tick_that_raises_becomes_an_error_reply(bare, nozzle, monkeypatch, ca
     assert answer(bare, step_frame(nozzle))["ok"] is True
 
 
+def test_a_result_that_a_reply_cannot_hold_becomes_an_internal_error(bare, nozzle, monkeypatch):
+    """A result whose active rows, multipliers and names differ in number (a solver's bug)
+    is refused by the reply's writer, never sent as bytes that a client would misread."""
+    session = bare.sessions[b"peer"]
+    real = session.solver.step
+
+    def odd(*args):
+        result = real(*args)
+        result.active_names = (*result.active_names, "extra")
+        return result
+
+    monkeypatch.setattr(session.solver, "step", odd)
+    reply = answer(bare, step_frame(nozzle))
+    assert reply["error"]["code"] == "internal" and "names" in reply["error"]["message"]
+    monkeypatch.undo()
+    assert answer(bare, step_frame(nozzle))["ok"] is True
+
+
 @pytest.mark.parametrize(
     "ids",
     [

@@ -178,6 +178,11 @@ def step_reply(ident: int, result: StepResult, row_ids: np.ndarray) -> bytes:
     """A step reply's bytes: ``result`` (its ``timings`` holding every one of ``TIMINGS``)
     and the ids of its ``duals``."""
     timings, names = result.timings, result.active_names
+    if not len(result.active) == len(result.multipliers) == len(names):
+        raise ValueError(  # the reply could not be read back: an internal error, said so
+            f"a result of {len(result.active)} active rows, {len(result.multipliers)} "
+            f"multipliers and {len(names)} names"
+        )
     head = REPLY_HEAD.pack(
         STEP_REPLY[0],
         VERSION,
