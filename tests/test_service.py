@@ -408,6 +408,13 @@ def test_binding_is_loopback_only_unless_remote_with_keys(nozzle, address, optio
         server_of(nozzle, "qp", address, **options)
 
 
+@pytest.mark.parametrize("rate", [0.0, -1.0, math.nan, math.inf, "1000", True])
+def test_a_server_of_a_rate_that_is_no_rate_is_refused_before_it_binds(nozzle, address, rate):
+    with pytest.raises(InputError, match="rate_hz must be"):
+        server_of(nozzle, "qp", address, rate_hz=rate)
+    assert not Path(address[6:]).exists()
+
+
 @pytest.mark.parametrize("kind", ["ipc", "tcp"])
 def test_a_second_server_on_the_same_address_is_refused(nozzle, tmp_path, kind):
     address = f"ipc://{tmp_path / 'one.ipc'}" if kind == "ipc" else "tcp://127.0.0.1:5602"

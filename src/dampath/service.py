@@ -42,7 +42,7 @@ import zmq
 import dampath
 from dampath import errors, protocol
 from dampath.config import IKConfig
-from dampath.errors import DampathError, InputError, ServiceError
+from dampath.errors import DampathError, InputError, ServiceError, as_positive
 from dampath.methods import fingerprint, make
 from dampath.protocol import ProtocolError, array, from_array
 from dampath.realtime import gc_paused
@@ -119,6 +119,7 @@ class Server:
         self.address = address or protocol.default_address()
         self.names = names
         check_address(self.address, allow_remote, keys, names)
+        rate_hz = as_positive("rate_hz", rate_hz, "Hz")
         if max_clients < 1:
             raise ServiceError(f"max_clients must be at least 1, got {max_clients}")
         self.robot, self.scene, self.config = robot, scene, config
