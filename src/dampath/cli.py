@@ -51,7 +51,6 @@ FLAGS = {
     "allow_remote": "--allow-remote",
     "keys": "--keys",
     "keygen": "dampath serve --keygen DIR",
-    "method": "--method",
 }
 
 
