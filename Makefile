@@ -36,7 +36,7 @@ images: demo  # the README's pictures, from the demo's results
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
 
-test-fast: $(STAMP)  # everything but the whole runs (marked slow)
+test-fast: $(STAMP)  # everything but the whole runs and the tests over 1.5 s (marked slow)
 	$(BIN)/python -m pytest -q -m "not slow"
 
 lint: $(STAMP)

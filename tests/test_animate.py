@@ -58,6 +58,7 @@ def is_payload_yellow(rgb) -> bool:
 # -- frames by time ----------------------------------------------------------------------------
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-fast
 def test_gif_has_one_frame_per_fps_of_the_run_and_the_set_size(run):
     scenario = Scenario.from_yaml(json.loads((run / "summary.json").read_text())["scenario"])
     gif = Image.open(run / "animation.gif")
@@ -341,6 +342,7 @@ def test_a_damaged_run_folder_is_one_clean_error_per_case(run, tmp_path, capsys,
     assert {p.name: p.read_bytes() for p in copy.iterdir()} == before
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-fast
 def test_animate_adds_its_pictures_to_the_manifest_and_leaves_other_files(run, tmp_path, capsys):
     copy = tmp_path / "run"
     shutil.copytree(run, copy)

@@ -24,6 +24,7 @@ def result():
     return harness.measure(Scenario.from_yaml(CONFIGS / "nozzle_dam.yaml"), 24, block=12)
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-fast
 def test_every_row_is_timed_on_every_state(result):
     names = [row["name"] for row in result["rows"]]
     assert "dampath QP (daqp)" in names and "dampath working set" in names
@@ -61,6 +62,7 @@ def test_scaling_studies_and_plots(tmp_path):
     assert all(p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for p in written)
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-fast
 def test_bench_command_writes_its_files(tmp_path, capsys):
     out, readme = tmp_path / "results", tmp_path / "README.md"
     readme.write_text("<!-- bench:begin -->\n<!-- bench:end -->\n")
@@ -72,6 +74,7 @@ def test_bench_command_writes_its_files(tmp_path, capsys):
     assert main(["bench", "--ticks", "3", "--out", str(out), "--no-scaling"]) == 2
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-fast
 def test_bench_never_writes_over_a_file_it_did_not_write(tmp_path, capsys):
     """``--out`` is a results folder of kind ``bench``: a user's ``latest.json`` there is
     refused before anything is timed, even with --force, and left as it was; a user's
@@ -94,6 +97,7 @@ def test_bench_never_writes_over_a_file_it_did_not_write(tmp_path, capsys):
     assert found.kind == "bench" and found.foreign == () and found.nested == ("service",)
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-fast
 @pytest.mark.skipif(not cpp_chosen(), reason="the breakdown times the C++ narrow phase")
 def test_breakdown_parts_replay_the_ticks_own_calls():
     """benchmarks/bench_breakdown.py times each part of the tick alone, replayed on copies
@@ -125,6 +129,7 @@ def test_breakdown_parts_replay_the_ticks_own_calls():
     assert all(f"| {name} |" in table for name in (*parts_timed, bench_breakdown.REST))
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-fast
 def test_latest_json_says_the_ticks_measured(tmp_path):
     """Asked for more states than the path has (80 at 10 Hz), ``measure`` times the path's
     states and says so; ``dampath bench`` refuses such --ticks before anything runs

@@ -73,6 +73,7 @@ def test_bad_boxes_give_one_line(tmp_path, mutate, message):
         load_scene(write_scene(tmp_path, mutate, "table_shelf.yaml"))
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-fast
 def test_a_room_of_more_boxes_than_the_budget_is_refused_before_it_is_built(tmp_path):
     """2001 boxes (a file well under the 1 MB and 100,000-value bounds): one solid each,
     over the default max_solids of 2000; raised in the file, they load."""

@@ -117,6 +117,7 @@ def far_from_bores(scene, point: np.ndarray, margin: float) -> bool:
     return True
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-fast
 def test_bowl_distance_matches_sphere_within_facet_tolerance(scene):
     radius, tol = scene.builder.bowl.inner_radius, scene.builder.facet_tolerance
     rng = np.random.default_rng(7)
@@ -213,6 +214,7 @@ def sized(radius: float, tolerance: float, bores: float = 1.0, wall: float | Non
     return mutate
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-fast
 @pytest.mark.parametrize(
     ("mutate", "count"),
     [
@@ -248,6 +250,7 @@ def test_max_solids_raises_the_budget(tmp_path):
     assert sum(len(part.solids) for part in load_scene(path).parts) == 2146
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-fast
 @pytest.mark.parametrize(
     ("larger", "tolerance"), [(1.0, 0.003), (1.0, 0.0015), (1.0, 0.0045), (1.2, 0.002)]
 )

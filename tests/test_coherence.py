@@ -115,6 +115,7 @@ def check_the_path(ticks: int) -> None:
     assert count == ticks
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-fast
 def test_fast_path_equals_the_reference_along_the_path():
     check_the_path(1500)
 
@@ -125,6 +126,7 @@ def test_no_skipped_pair_comes_within_the_detection_distance_over_the_whole_run(
     check_the_path(8000)
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-fast
 def test_candidates_are_left_out_only_when_no_contact_and_often():
     """Along the path: every candidate of the last tick that a tick does not measure was, by
     coal on every collision pair, farther than the seam band from its monitored pair's
@@ -164,6 +166,7 @@ def test_fast_path_equals_the_reference_at_random_states(scene, kaerot, rng):
         same_near_pairs(fast.compute(q), truth.compute(q), fast.detection_distance)
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-fast
 @pytest.mark.skipif(not dampath.kernels.NATIVE, reason="the native kernels are not built")
 @pytest.mark.parametrize("method", ["qp", "working-set"])
 def test_native_and_reference_kernels_give_the_same_ticks(method):

@@ -258,6 +258,7 @@ def test_pinocchio_is_the_fallback(monkeypatch, scene, kaerot):
         _add_shape(object(), coal.Ellipsoid(0.1, 0.2, 0.3))
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-fast
 @needs_cpp
 def test_both_narrow_phases_give_the_same_ticks():
     """The demo path's first 400 ticks with each narrow phase: the same joint velocities

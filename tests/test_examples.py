@@ -23,6 +23,7 @@ def test_every_example_is_listed():
     assert {p.name for p in EXAMPLES.glob("*.py")} == set(EXPECTED)
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-fast
 @pytest.mark.parametrize("name", sorted(EXPECTED))
 def test_example_runs(name):
     done = subprocess.run(

@@ -132,6 +132,7 @@ def test_install_order_and_seats_as_documented():
         assert depth.max() == pytest.approx(seat - 0.002, abs=1e-6), name
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-fast
 def test_a_stage_that_does_not_start_where_the_tool_is_is_refused():
     job = load_at("install_dam.yaml")
     stages = list(job.config.stages)
@@ -240,6 +241,7 @@ def short_job(tmp_path, pull_time: float) -> str:
     return str(path)
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-fast
 def test_dampath_job_writes_its_results_and_prints_a_table_per_segment(tmp_path, capsys):
     out = tmp_path / "out"
     assert main(["job", short_job(tmp_path, 2.0), "--out", str(out), "--quiet"]) == 0
@@ -259,6 +261,7 @@ def test_dampath_job_writes_its_results_and_prints_a_table_per_segment(tmp_path,
     ]
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-fast
 def test_dampath_job_that_fails_a_check_stops_there_and_exits_1_naming_it(tmp_path, capsys):
     """The pull-out in 0.3 s instead of 2 s: the tool cannot keep up. Each method stops
     after that stage, as a crew would; the results say so, and the command names it."""
@@ -271,6 +274,7 @@ def test_dampath_job_that_fails_a_check_stops_there_and_exits_1_naming_it(tmp_pa
     assert set(summary["stages"][0]["methods"]) == {"qp", "working-set"}
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-fast
 def test_the_untimed_tick_at_a_stage_start_leaves_the_run_as_it_was(tmp_path, monkeypatch):
     """``prepare`` readies a stage's solvers; the run after it is the run without it."""
     import dampath.job
@@ -285,6 +289,7 @@ def test_the_untimed_tick_at_a_stage_start_leaves_the_run_as_it_was(tmp_path, mo
             assert run_a.active == run_b.active
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-fast
 def test_the_job_viewer_draws_the_robot_and_the_segment_offline(tmp_path):
     """``dampath job --animate``: viewer.html opens offline and shows the robot and the held
     segment; the recording puts each segment on the tool while held (the tool's pose at
@@ -405,6 +410,7 @@ def slow_transfer_job(tmp_path, speed: float) -> Path:
     return edited_job(tmp_path, one_transfer)
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-fast
 def test_a_slow_transfer_runs_or_is_refused_up_front(tmp_path, capsys):
     """A transfer too slow for any run (0.0001 rad/s: hours across a joint's range) is
     refused at load, one line; a slow one within the range (0.05 rad/s, 8 times slower than

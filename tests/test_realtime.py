@@ -13,6 +13,7 @@ from dampath.scenario import Scenario, make_solver
 from dampath.start import optimal_start
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-fast
 @pytest.mark.parametrize("method", ["qp", "working-set"])
 def test_a_tick_leaves_nothing_for_the_cyclic_collector(method):
     """Ticks along the demo's path with the collector off: a collection afterwards finds no

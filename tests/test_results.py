@@ -74,6 +74,7 @@ def refused(code: int, err: str, seconds: float, *words: str) -> None:
 # --- the marker -----------------------------------------------------------------------------
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-fast
 def test_a_run_writes_a_marker_that_lists_every_file_it_wrote(earlier):
     marker = read_marker(earlier)
     assert marker is not None and marker.kind == "simulate"
@@ -110,6 +111,7 @@ def a_marker_that_is_not_dampaths(folder: Path) -> None:
     (folder / MARKER).write_text('{"dampath": "9", "kind": "simulate", "files": {"../x": 1}}')
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-fast
 @pytest.mark.parametrize(
     ("damage", "named"),
     [
@@ -137,6 +139,7 @@ def test_a_folder_that_holds_what_dampath_did_not_write_is_refused_and_left_as_i
     assert snapshot(out) == before
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-fast
 def test_force_writes_beside_the_users_files_and_never_over_them(quick, tmp_path, capsys):
     out = tmp_path / "out"
     (out / "data").mkdir(parents=True)
@@ -171,6 +174,7 @@ def test_a_rerun_replaces_dampaths_files_and_keeps_results_folders_inside(
     assert not staged(out)
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-fast
 def test_out_dot_and_its_parents_work_or_are_refused_before_the_run(
     quick, tmp_path, capsys, monkeypatch
 ):

@@ -158,6 +158,7 @@ LEAVES = [
 ]
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-fast
 @settings(
     max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
 )
@@ -209,6 +210,7 @@ def solvers():
 SEED = np.array(yaml.safe_load((CONFIGS / "nozzle_dam.yaml").read_text())["start"]["seed"])
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-fast
 @settings(
     max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
 )
@@ -440,6 +442,7 @@ def run_cli(*args, **kwargs):
     )
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-fast
 @pytest.mark.parametrize(
     "kind", ["not UTF-8 in a comment", "alias bomb", "a repeated key", "empty"]
 )
@@ -452,6 +455,7 @@ def test_a_bad_file_on_the_command_line_is_one_line_and_no_results(tmp_path, kin
     assert not out.exists() and not list(tmp_path.glob(".out.*"))
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-fast
 @pytest.mark.parametrize(("signum", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
 def test_an_interrupted_run_leaves_the_earlier_results_as_they_were(tmp_path, signum, code):
     """Ctrl-C or SIGTERM while the run is under way (its staging folder exists): one line,
@@ -484,6 +488,7 @@ def test_an_interrupted_run_leaves_the_earlier_results_as_they_were(tmp_path, si
     assert not list(tmp_path.rglob(f"{STAGING}*")) and not list(tmp_path.glob(".out*"))
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-fast
 @pytest.mark.parametrize("where", ["/proc/dampath-out", "file", "foreign"])
 def test_an_output_that_cannot_hold_a_run_is_refused_before_it(tmp_path, where):
     out = {

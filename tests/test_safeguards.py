@@ -135,6 +135,7 @@ def same_answer(a: dampath.StepResult, b: dampath.StepResult) -> bool:
     )
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-fast
 @pytest.mark.parametrize("method", METHODS)
 @settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(data=st.data())
@@ -155,6 +156,7 @@ def test_bad_inputs_between_good_ticks_change_no_answer(scenario, method, data):
         assert same_answer(used.step(q, xdot, 1e-3), fresh.step(q, xdot, 1e-3))
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-fast
 @pytest.mark.parametrize("mode", ["raise", "nan", "rows"])
 def test_a_tick_that_fails_after_its_distances_leaves_the_next_ones_as_they_were(scenario, mode):
     """The issue's case: a failure once the distances are measured (here a user term at a

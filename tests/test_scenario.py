@@ -136,6 +136,7 @@ def test_result_files_hold_what_the_summary_says(full_run):
         assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-fast
 def test_short_scenario_runs_with_each_method(tmp_path):
     """The same path at 50 Hz (400 ticks): coarse tracking, but safe."""
     config = scenario_copy(tmp_path, rate_hz=50)
@@ -205,6 +206,7 @@ def test_scenario_is_exported():
     assert Scenario is Scenario
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-fast
 def test_a_path_not_followed_exits_one_and_says_where(tmp_path, capsys):
     """Tolerances no controller meets: the run completes, says which tick failed, exits 1."""
     config = scenario_copy(tmp_path, rate_hz=50, tolerances={"position": 1e-9, "orientation": 1e-9})

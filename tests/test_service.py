@@ -290,6 +290,7 @@ def test_q_outside_its_limits_is_the_same_in_process_and_through_the_service(
         assert "recovering" in statuses
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-fast
 @pytest.mark.parametrize("method", ["qp", "working-set"])
 def test_a_huge_q_through_the_service_leaves_the_session_as_it_was(nozzle, address, method):
     """The issue's case through the service: a step and a distances request at q = 1e155
@@ -361,6 +362,7 @@ def test_client_step_equals_the_in_process_step_bit_for_bit(nozzle, address):
         assert client.step(q, np.zeros(6), nozzle.dt).status  # still serving
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-fast
 def test_each_connection_has_its_own_working_set(nozzle, address):
     """Two clients drive the working-set method along the path from different starts,
     interleaved; each follows, bit for bit, its own in-process run."""
@@ -425,6 +427,7 @@ def test_a_second_server_on_the_same_address_is_refused(nozzle, tmp_path, kind):
             assert client.info()["requests"] == 1
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-fast
 def test_curve_lets_in_the_key_holder_only(nozzle, tmp_path):
     keys = tmp_path / "keys"
     written = keygen(keys)
@@ -443,6 +446,7 @@ def test_curve_lets_in_the_key_holder_only(nozzle, tmp_path):
 # -- the command line --------------------------------------------------------------------------
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-fast
 @pytest.mark.parametrize(("sent", "name"), [(signal.SIGINT, "SIGINT"), (signal.SIGTERM, "SIGTERM")])
 def test_serve_stops_cleanly_on_a_signal_with_one_line(address, sent, name):
     process = serve_process(NOZZLE, address)
@@ -476,6 +480,7 @@ def _send_and_die(address: str, payload: bytes) -> None:
     os.kill(os.getpid(), signal.SIGKILL)  # before the reply comes
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-fast
 def test_a_client_killed_mid_request_does_not_block_the_others(nozzle, address):
     with serving(nozzle, address) as server, Client(address, timeout=5) as other:
         other.info()
@@ -490,6 +495,7 @@ def test_a_client_killed_mid_request_does_not_block_the_others(nozzle, address):
         assert server.requests >= 7 and other.discarded == 0
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-fast
 def test_a_client_retrying_through_a_server_restart_gets_through(address):
     client = Client(address, timeout=2)
     process = serve_process(NOZZLE, address)
@@ -518,6 +524,7 @@ def test_a_client_retrying_through_a_server_restart_gets_through(address):
 # -- simulate --via ----------------------------------------------------------------------------
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-fast
 @pytest.mark.parametrize("method", ["qp", "working-set"])
 def test_simulate_via_the_service_gives_the_in_process_trajectory_bit_for_bit(
     tmp_path, method, address

@@ -72,6 +72,7 @@ def _open_and_die(address: str) -> None:
     os.kill(os.getpid(), signal.SIGKILL)
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-fast
 def test_fifty_short_lived_clients_never_lock_out_a_controller(free, address):
     """50 clients open a session and vanish (closed at once, after the reply, or killed);
     the sessions stay within max_clients, a controller still gets one, and the count of
@@ -102,6 +103,7 @@ def test_fifty_short_lived_clients_never_lock_out_a_controller(free, address):
         assert server.opened <= 51 and len(server.sessions) <= 4
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-fast
 def test_a_client_that_reconnects_keeps_its_one_session(nozzle, address):
     """A tick that times out makes the client connect afresh, with its routing id: its next
     tick is answered by the same session (no second one, W carried), as in process."""
@@ -159,6 +161,7 @@ def test_a_gone_clients_session_ends_after_the_grace_and_busy_only_when_all_are_
         c.close(0)
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-fast
 def test_a_gone_clients_session_ends_while_another_keeps_the_server_busy(free, address):
     """A server never idle (requests come faster than its poll of 2 s) still ends the
     session of a client that went, once its grace is over."""
@@ -187,6 +190,7 @@ def _open_and_hang(address: str, ready) -> None:
     threading.Event().wait(120)
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-fast
 def test_a_client_that_hangs_is_let_go_by_the_heartbeat(free, address):
     """A client process stopped (SIGSTOP) answers no heartbeat: its connection is closed
     and its session ends."""
@@ -222,6 +226,7 @@ def private_runtime(tmp_path, monkeypatch) -> Path:
     return folder
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-fast
 @pytest.mark.parametrize("doc", ["README.md", "docs/service.md"])
 def test_the_documentations_client_snippets_run_as_written(nozzle, private_runtime, doc):
     """Each snippet with ``dampath.Client(...)`` runs against ``dampath serve`` at the
@@ -413,6 +418,7 @@ def _signal_once(path: Path, sent: signal.Signals, moment: str, delay: float) ->
     return f"{sent.name} at {moment} ({delay:.2f} s): {', '.join(faults)}" if faults else None
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-fast
 def test_serve_always_stops_on_a_signal_with_its_line_exit_0_and_no_noise(tmp_path):
     """16 tries, four at a time: SIGINT and SIGTERM at each moment, twice. Every one ends
     with the closing line, exit code 0, nothing on stderr and the ipc file removed."""
@@ -439,6 +445,7 @@ def _catches_sigterm(pid: int) -> bool:
     return False
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-fast
 @pytest.mark.skipif(not Path("/proc/self/status").exists(), reason="reads /proc's SigCgt")
 @pytest.mark.parametrize("sent", SIGNALS, ids=lambda s: s.name)
 @pytest.mark.parametrize("command", ["serve", "simulate"])

@@ -64,6 +64,7 @@ def test_solvers_share_one_base_and_name_their_method(kaerot):
         assert ik.distances(kaerot.neutral()) is None  # no scene
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-fast
 @pytest.mark.parametrize("method", ["qp", "working-set"])
 def test_after_reset_a_solver_answers_as_a_new_one_bit_for_bit(method):
     """What a solver did before (other configurations: GJK's guesses, the coherence bounds,

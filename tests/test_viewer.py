@@ -142,6 +142,7 @@ def test_the_request_check_sees_a_page_that_asks_the_network(tmp_path):
     assert urls == ["http://127.0.0.1:9/probe.png"]
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-fast
 @needs_chromium
 def test_viewer_draws_the_robot_and_the_scene_offline(run, tmp_path):
     image, urls = open_in_chromium(run / "viewer.html", tmp_path)

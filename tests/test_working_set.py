@@ -111,6 +111,7 @@ def test_infeasible_tick_stops_with_a_clear_status():
     assert np.array_equal(result.qdot, np.zeros(3)) and result.iterations <= 50
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-fast
 def test_random_kaerot_ticks_agree_whenever_the_qp_is_feasible(scene, kaerot):
     qp, ws = VelocityIK(kaerot, scene), WorkingSetIK(kaerot, scene)
     counts = {0: 0, 1: 0, 2: 0}
