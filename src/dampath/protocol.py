@@ -21,8 +21,6 @@ from __future__ import annotations
 import math
 import os
 import stat
-import struct
-import sys
 import tempfile
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -32,6 +30,7 @@ import numpy as np
 
 from dampath import kernels
 from dampath.errors import DampathError, ServiceError
+from dampath.kernels import reference
 from dampath.result import StepStatus
 
 if TYPE_CHECKING:
@@ -52,9 +51,6 @@ DTYPES = {"f8": F8, "i8": I8}
 #: The largest array a request may hold (elements), and its bytes.
 MAX_ELEMENTS = 4096
 LARGEST = 8 * MAX_ELEMENTS
-#: Whether numpy's native float64 and int64 are the wire's (little-endian): then an array's
-#: bytes are sent as they are.
-NATIVE = sys.byteorder == "little"
 
 
 class ProtocolError(DampathError):
@@ -68,12 +64,7 @@ class ProtocolError(DampathError):
 
 def array(values: np.ndarray) -> bytes:
     """An array (float or integer: sent as f8 or i8) as its wire bytes."""
-    plain = NATIVE and type(values) is np.ndarray and values.flags.c_contiguous  # a tick's
-    if plain and (values.dtype == F8 or values.dtype == I8):
-        return values.tobytes()
-    values = np.asarray(values)
-    dtype = I8 if values.dtype.kind in "iub" else F8
-    return np.ascontiguousarray(values, dtype=dtype).tobytes()
+    return kernels.to_wire((values,))
 
 
 def from_array(
@@ -114,14 +105,14 @@ STEP, STEP_REPLY = b"\x01", b"\x02"
 #: A step frame's header: kind (1), version, flags (bit 0, ``TARGET``: a target follows),
 #: n (the joints) and id; then float64s: q (n), xdot_d (6), dt, and the target (16, the
 #: 4x4 pose row by row) when flagged.
-STEP_HEAD = struct.Struct("<BBHIQ")
+STEP_HEAD = reference.STEP_HEAD  # one definition, read by the kernels' twins too
 TARGET = 1
 #: A step reply's header: kind (2), version, status (its index in ``STATUSES``), n and the
 #: request's id, then the counts a (active rows), k (all rows), t (task rows) and m
 #: (timings); then float64s: qdot (n), multipliers (a), duals (k), task_duals (t),
 #: task_residual, timings (m, in ``TIMINGS`` order); int64s: active (a), row_ids (k); then
 #: the active rows' names, UTF-8, each followed by a NUL byte.
-REPLY_HEAD = struct.Struct("<BBHIQIIII")
+REPLY_HEAD = reference.REPLY_HEAD
 #: A tick's statuses by their code in a step reply.
 STATUSES = tuple(StepStatus)
 CODES = {status: code for code, status in enumerate(STATUSES)}

@@ -807,8 +807,8 @@ def from_wire(payload: bytes, offset: int, sizes: tuple, integer: bool) -> tuple
     return tuple(np.split(values, np.cumsum(sizes)[:-1]))
 
 
-#: A step reply's header (:data:`dampath.protocol.REPLY_HEAD`, which writes it).
-_REPLY_HEAD = struct.Struct("<BBHIQIIII")
+#: A step reply's header, as :mod:`dampath.protocol` documents and writes it.
+REPLY_HEAD = struct.Struct("<BBHIQIIII")
 
 
 def read_reply(payload: bytes, version: int, timings: tuple, statuses: tuple) -> tuple | None:
@@ -817,8 +817,8 @@ def read_reply(payload: bytes, version: int, timings: tuple, statuses: tuple) ->
     ``RemoteResult`` in its order: fresh arrays, ``statuses[code]``, ``timings`` by these
     names; None if ``payload`` is no such reply."""
     try:
-        _, found, status, n, ident, a, k, t, m = _REPLY_HEAD.unpack_from(payload)
-        at = _REPLY_HEAD.size + 8 * (n + a + k + t + 1 + m)  # the int64s
+        _, found, status, n, ident, a, k, t, m = REPLY_HEAD.unpack_from(payload)
+        at = REPLY_HEAD.size + 8 * (n + a + k + t + 1 + m)  # the int64s
         names = payload[at + 8 * (a + k) :].decode().split("\0")[:-1]
     except (struct.error, UnicodeDecodeError):
         return None
@@ -826,7 +826,7 @@ def read_reply(payload: bytes, version: int, timings: tuple, statuses: tuple) ->
         return None
     if len(payload) < at + 8 * (a + k):
         return None
-    floats = from_wire(payload, _REPLY_HEAD.size, (n, a, k, t, 1 + m), False)
+    floats = from_wire(payload, REPLY_HEAD.size, (n, a, k, t, 1 + m), False)
     qdot, multipliers, duals, task_duals, tail = floats
     active, row_ids = from_wire(payload, at, (a, k), True)
     residual, *values = tail.tolist()
@@ -835,19 +835,19 @@ def read_reply(payload: bytes, version: int, timings: tuple, statuses: tuple) ->
     return ident, (*fields, duals, task_duals, times, row_ids)
 
 
-#: A step frame's header (:data:`dampath.protocol.STEP_HEAD`, which writes it).
-_STEP_HEAD = struct.Struct("<BBHIQ")
+#: A step frame's header, as :mod:`dampath.protocol` documents and writes it.
+STEP_HEAD = struct.Struct("<BBHIQ")
 
 
 def read_step(payload: bytes, version: int, n: int) -> tuple | None:
     """``(id, q, xdot_d, dt, target or None)`` of a step frame (docs/service.md; written by
     :func:`dampath.protocol.step_request`) of protocol ``version`` for ``n`` joints: fresh
     arrays (n,), (6,), (4, 4) and a float; None if ``payload`` is no such frame."""
-    if len(payload) < _STEP_HEAD.size:
+    if len(payload) < STEP_HEAD.size:
         return None
-    _, found, flags, joints, ident = _STEP_HEAD.unpack_from(payload)
-    size = _STEP_HEAD.size + 8 * (n + 7 + 16 * (flags & 1))
+    _, found, flags, joints, ident = STEP_HEAD.unpack_from(payload)
+    size = STEP_HEAD.size + 8 * (n + 7 + 16 * (flags & 1))
     if found != version or flags & ~1 or joints != n or len(payload) != size:
         return None
-    q, xdot_d, dt, target = from_wire(payload, _STEP_HEAD.size, (n, 6, 1, 16 * flags), False)
+    q, xdot_d, dt, target = from_wire(payload, STEP_HEAD.size, (n, 6, 1, 16 * flags), False)
     return ident, q, xdot_d, dt.item(), target.reshape(4, 4) if flags else None
