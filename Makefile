@@ -6,7 +6,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-EXTRAS := native,dev,cli,solvers,quadprog,viewer,service
+EXTRAS := native,dev,cli,solvers,quadprog,viewer,service,plan
 
 .PHONY: demo test test-fast lint format bench images clean
 

@@ -20,9 +20,11 @@ segments:                    # each segment's payload, and its frame's pose seat
   centre: {payload: dam_centre_b.yaml, frame: nozzle, xyz: [0.0, -0.0, 0.303], rpy: [1.570796, 0.0, 1.832596]}
 
 transfer:                    # the returns: planned in joint space, followed by the tick
-  speed: 0.4                 # rad/s on the joint that moves most
+  velocity_scale: 0.5        # of each joint's velocity limit (docs/robot.md)
+  acceleration: 1.0          # rad/s^2 (m/s^2 for the platform), ESTIMATE
+  jerk: 5.0                  # rad/s^3 (m/s^3), ESTIMATE
   weight: 10.0               # posture term's weight
-  margin: 0.001              # m beyond d_s for the planner's free configurations
+  margin: 0.01               # m beyond d_s for the planner's free configurations
   seed: 0
 
 stages:

@@ -20,7 +20,7 @@ from dampath.cli import main
 from dampath.errors import ConfigError, InputError, ScenarioError
 from dampath.job import Job, JobConfig, JointPath, run_job
 from dampath.objective import Posture
-from dampath.path import ToolPath
+from dampath.path import MotionLimits, ToolPath
 from dampath.report import summarize_job
 from dampath.results import result_folder
 from dampath.robots import load_robot
@@ -198,17 +198,55 @@ def test_posture_gradient_is_the_finite_difference_of_its_value():
             Posture(bad, q)
 
 
+def rest_to_rest_time(distance: float, v: float, a: float, j: float) -> float:
+    """The shortest rest-to-rest time (s) of a 1-dof move of ``distance`` under velocity,
+    acceleration and jerk limits ``v``, ``a``, ``j``, in closed form where the velocity
+    limit is reached: D/v + v/a + a/j when the acceleration limit is too (v >= a^2/j),
+    D/v + 2 sqrt(v/j) when it is not (an oracle for Ruckig's profiles)."""
+    if v >= a * a / j:
+        assert distance >= v * (v / a + a / j)  # the cruise is reached
+        return distance / v + v / a + a / j
+    assert distance >= 2 * v * math.sqrt(v / j)
+    return distance / v + 2 * math.sqrt(v / j)
+
+
+def test_joint_path_edges_are_straight_time_optimal_and_within_their_limits():
+    """Each edge takes the closed-form shortest time of the joint whose limits bind, rounded
+    up to whole ticks; every joint keeps its velocity and acceleration limits (finite
+    differences) and the configuration stays on the straight edge."""
+    robot = load_robot("kaerot").placed(np.eye(4))
+    middle = (robot.limits.lower + robot.limits.upper) / 2
+    vias = [middle.copy(), middle.copy(), middle.copy()]
+    vias[1][2] += 2.0  # joint 2 by 2 rad
+    vias[2][0] += 0.3  # then the platform by 0.3 m
+    vias[2][2] += 2.0
+    limits = MotionLimits(0.5 * robot.velocity_limits, np.full(8, 1.0), np.full(8, 5.0))
+    dt = 0.004
+    path = JointPath(robot, vias, limits, Posture(1.0, vias[0]), dt)
+    spans = np.diff(path.times)
+    # joint 2 (0.75 rad/s, 1 rad/s^2, 5 rad/s^3) binds the first edge, the platform (0.25
+    # m/s) the second
+    for span, (d, v) in zip(spans, [(2.0, 0.75), (0.3, 0.25)], strict=True):
+        least = rest_to_rest_time(d, v, 1.0, 5.0)
+        assert least - 1e-9 <= span < least + dt
+        assert span / dt == pytest.approx(round(span / dt), abs=1e-9)
+    times = np.arange(0.0, path.duration, 1e-3)
+    qs = np.array([path.configuration(t)[0] for t in times])
+    speed = np.abs(np.diff(qs, axis=0)) / 1e-3
+    assert np.all(speed <= limits.velocity + 1e-6)
+    assert np.all(np.abs(np.diff(speed, axis=0)) / 1e-3 <= limits.acceleration + 1e-2)
+    first = qs[times <= spans[0]]  # on the first edge only joint 2 moves
+    assert np.allclose(np.delete(first, 2, axis=1), vias[0][np.arange(8) != 2])
+    assert np.allclose(qs[-1], vias[2], atol=1e-3)
+
+
 def test_joint_path_twist_is_the_derivative_of_its_pose_and_it_moves_the_posture():
     robot = load_robot("kaerot").placed(np.eye(4))  # a path's poses are in a world
     rng = np.random.default_rng(1)
     vias = [robot.random_configuration(rng) for _ in range(3)]
     posture = Posture(1.0, vias[0])
-    path = JointPath(robot, vias, 0.5, posture, 0.004)
-    spans = np.diff(path.times)
-    for a, b, span in zip(vias[:-1], vias[1:], spans, strict=True):
-        least = max(1.0, np.abs(b - a).max() / 0.5)
-        assert least <= span < least + 0.004
-        assert span / 0.004 == pytest.approx(round(span / 0.004), abs=1e-9)
+    limits = MotionLimits(0.5 * robot.velocity_limits, np.full(8, 1.0), np.full(8, 5.0))
+    path = JointPath(robot, vias, limits, posture, 0.004)
     h = 1e-6
     for t in np.linspace(0.1, path.duration - 0.1, 9):
         (a, _), (b, _) = path.at(t - h), path.at(t + h)
@@ -395,16 +433,16 @@ def test_a_stage_naming_no_segment_or_a_name_twice_is_refused(tmp_path):
 SETTLED = [0.0, 0.342519, -0.11905, 1.526515, 0.969689, -0.69779, -1.136072, 0.019941]
 
 
-def slow_transfer_job(tmp_path, speed: float) -> Path:
+def slow_transfer_job(tmp_path, scale: float) -> Path:
     """One stage, nothing held: a transfer from where START settles, joint 1 turned
-    0.3 rad, at ``speed``."""
+    0.3 rad, at ``scale`` times its velocity limit (1.5 rad/s)."""
 
     def one_transfer(data):
         goal = list(SETTLED)
         goal[1] += 0.3
         data["rate_hz"] = RATE
         data["start"]["seed"] = SETTLED
-        data["transfer"]["speed"] = speed
+        data["transfer"]["velocity_scale"] = scale
         data["stages"] = [{"name": "slow", "segment": "side_1", "transfer": goal}]
 
     return edited_job(tmp_path, one_transfer)
@@ -412,18 +450,19 @@ def slow_transfer_job(tmp_path, speed: float) -> Path:
 
 @pytest.mark.slow  # over 1.5 s: not in make test-fast
 def test_a_slow_transfer_runs_or_is_refused_up_front(tmp_path, capsys):
-    """A transfer too slow for any run (0.0001 rad/s: hours across a joint's range) is
-    refused at load, one line; a slow one within the range (0.05 rad/s, 8 times slower than
-    the shipped jobs') runs: 0.3 rad in 6 s."""
+    """A transfer too slow for any run (1e-4 of the velocity limits: hours across a joint's
+    range) is refused at load, one line; a slow one within the range (0.05 rad/s, 15 times
+    slower than the shipped jobs') runs: 0.3 rad in 6.2 s, the closed form's."""
     path = slow_transfer_job(tmp_path, 1e-4)
-    refused_at_load(path, r"field 'transfer.speed' 0.0001: a transfer across joint\d's range")
+    refused_at_load(path, r"field 'transfer.velocity_scale' 0.0001: a transfer across \w+'s range")
     start = time.perf_counter()
     assert main(["job", str(path), "--out", str(tmp_path / "out"), "--quiet"]) == 2
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "transfer.speed" in err and time.perf_counter() - start < 20
-    _, stages = run_job(Job.from_yaml(slow_transfer_job(tmp_path, 0.05)), ["qp"])
+    assert err.count("\n") == 1 and "velocity_scale" in err and time.perf_counter() - start < 20
+    _, stages = run_job(Job.from_yaml(slow_transfer_job(tmp_path, 0.05 / 1.5)), ["qp"])
     (run,) = stages[0].runs
-    assert stages[0].scenario.path.duration == pytest.approx(6.0, abs=0.05)
+    least = rest_to_rest_time(0.3, 0.05, 1.0, 5.0)  # 6.2 s
+    assert least <= stages[0].scenario.path.duration < least + 1.0 / RATE
     assert len(run.times) == round(stages[0].scenario.path.duration * RATE)
     assert stages[0].verdicts[0].ok, stages[0].verdicts[0].first_problem()
 

@@ -8,8 +8,12 @@ import math
 import numpy as np
 import pytest
 
+from conftest import CONFIGS, exact_engine
 from dampath.errors import ScenarioError
+from dampath.job import Job
+from dampath.methods import METHODS
 from dampath.planner import Planner
+from fcl_reference import FclDistances
 
 
 def wall_clearance(gap: bool):
@@ -29,7 +33,7 @@ def wall_clearance(gap: bool):
 
 def test_the_planner_finds_a_free_path_through_the_gap():
     clearance = wall_clearance(gap=True)
-    planner = Planner(clearance, np.zeros(2), np.ones(2), 0.02, 0.01, step=0.01, extend=0.1)
+    planner = Planner(clearance, np.zeros(2), np.ones(2), 0.02, 0.01, step=0.01)
     start, goal = np.array([0.1, 0.1]), np.array([0.9, 0.1])
     path = planner.plan(start, goal, seed=3)
     assert np.array_equal(path[0], start) and np.array_equal(path[-1], goal)
@@ -49,10 +53,56 @@ def test_the_planner_says_when_there_is_no_path_or_the_start_is_not_free():
         0.02,
         0.01,
         step=0.01,
-        extend=0.1,
-        iterations=300,
+        checks=3000,
     )
-    with pytest.raises(ScenarioError, match="no transfer found .* in 300 iterations"):
+    with pytest.raises(ScenarioError, match="no transfer found .* in 30.. configurations checked"):
         planner.plan(np.array([0.1, 0.1]), np.array([0.9, 0.1]))
     with pytest.raises(ScenarioError, match=r"transfer start .* \(clearance 0.0000 m\)"):
         planner.plan(np.array([0.5, 0.1]), np.array([0.9, 0.1]))
+
+
+#: install_dam.yaml's side_1 return, from side_1's pre-seat configuration (empty, side_1
+#: seated) to the configuration that takes side_2: the straight line is 0.18 m deep in the
+#: plant (docs/plants.md, "Transfers").
+PRE_SEAT = [0.0, -0.863, 0.385, 1.327, 0.824, -1.186, -2.808, 2.561]
+TAKE_SIDE_2 = [0.005224, 0.479396, 1.570959, -1.139186, -1.570795, -1.508228, -1.705674, 3.141592]
+
+
+@pytest.mark.slow  # OMPL in the plant twice, then the checks along every edge: about 70 s
+def test_an_ompl_transfer_keeps_d_s_along_every_edge_by_python_fcl():
+    """OMPL's side_1 return, checked every 5 mrad (per joint) along every edge by an exact
+    engine (every pair measured, no coherence), and every fourth of those by python-fcl's
+    distances (the second engine): no overlap, never nearer than d_s (0.02 m) although the
+    planner's own checks are 1 cm apart; the same seed, the same path."""
+    job = Job.from_yaml(CONFIGS / "install_dam.yaml")
+    stage = next(s for s in job.config.stages if s.name == "side_1 return")
+    scene = job.scene(stage)
+    probe = METHODS["qp"](job.robot, scene, job.ik)
+
+    def planner() -> Planner:
+        return Planner(
+            lambda q: float(probe.distances(q).distance.min()),
+            job.robot.limits.lower,
+            job.robot.limits.upper,
+            0.03,
+            0.02,
+        )
+
+    start, goal = np.array(PRE_SEAT), np.array(TAKE_SIDE_2)
+    path = planner().plan(start, goal, seed=4)
+    assert len(path) >= 3 and np.array_equal(path[0], start) and np.array_equal(path[-1], goal)
+    exact = exact_engine(job.placed, scene)
+    check = FclDistances(exact)
+    least = np.inf
+    for a, b in zip(path[:-1], path[1:], strict=True):
+        count = int(np.ceil(np.abs(b - a).max() / 0.005))
+        for k, s in enumerate(np.linspace(0.0, 1.0, count + 1)):
+            q = a + s * (b - a)
+            least = min(least, float(exact.compute(q).distance.min()))
+            if k % 4 == 0:
+                distance, overlap = check.compute(q)
+                assert not overlap.any()
+                least = min(least, float(distance.min()))
+    assert least > 0.02
+    again = planner().plan(start, goal, seed=4)
+    assert all(np.array_equal(x, y) for x, y in zip(path, again, strict=True))

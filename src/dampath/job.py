@@ -56,7 +56,7 @@ from dampath.distances.engine import check_robot_in
 from dampath.errors import ConfigError, ScenarioError
 from dampath.methods import METHODS
 from dampath.objective import Posture
-from dampath.path import JointPath, ToolPath
+from dampath.path import Edge, JointPath, MotionLimits, ToolPath
 from dampath.planner import Planner
 from dampath.robots import UrdfRobot, load_robot
 from dampath.scenario import (
@@ -93,14 +93,23 @@ class SegmentConfig(Model):
 
 
 class TransferConfig(Model):
-    """How transfers are planned and followed: at most ``speed`` (rad/s or m/s, in (0, 5])
-    on the joint that moves most, each edge at least 1 s; a posture term of ``weight``
-    (units of H per rad^2, in (0, 1000]); free configurations keep d_s + ``margin`` (m,
-    in [0, 0.1]); the planner's random ``seed``."""
+    """How transfers are planned and followed. Each edge is rest to rest and time-optimal
+    (``path.Edge``) under: ``velocity_scale`` (in (0, 1]) times each joint's velocity limit,
+    ``acceleration`` (in (0, 20]) and ``jerk`` (in (0, 200]), the same number for every
+    joint in its unit (rad/s^2 and rad/s^3; m/s^2 and m/s^3 for the platform); a posture
+    term of ``weight`` (units of H per rad^2, in (0, 1000]); free configurations keep d_s +
+    ``margin`` (m, in [0, 0.1]) and stay ``revolute_margin`` (rad, in [0, 0.5]) and
+    ``prismatic_margin`` (m, in [0, 0.1]) inside the joint limits where the transfer's ends
+    do (default 0: the shipped jobs' taught ends ride the limits, docs/plants.md); the
+    planner's random ``seed``."""
 
-    speed: bounded(0.0, 5.0, open_low=True) = 0.4
+    velocity_scale: bounded(0.0, 1.0, open_low=True) = 0.5
+    acceleration: bounded(0.0, 20.0, open_low=True) = 1.0
+    jerk: bounded(0.0, 200.0, open_low=True) = 5.0
     weight: bounded(0.0, 1000.0, open_low=True) = 10.0
-    margin: bounded(0.0, 0.1) = 0.001
+    margin: bounded(0.0, 0.1) = 0.01
+    revolute_margin: bounded(0.0, 0.5) = 0.0
+    prismatic_margin: bounded(0.0, 0.1) = 0.0
     seed: Annotated[int, pydantic.Field(ge=0)] = 0
 
 
@@ -245,23 +254,31 @@ class Job:
                     f"{-distance:.4f} m ({a}/{b})"
                 )
 
-    def _check_transfer_speed(self) -> None:
-        """``transfer.speed`` must let a transfer across the widest joint range fit a run
-        (``MAX_TICKS`` at the job's rate); else a ConfigError with the least speed."""
-        ranges = self.robot.limits.upper - self.robot.limits.lower
-        widest, speed, rate = (
-            int(np.argmax(ranges)),
-            self.config.transfer.speed,
-            self.config.rate_hz,
+    def motion_limits(self) -> MotionLimits:
+        """The transfers' limits (``transfer``'s, with the robot's velocity limits)."""
+        transfer, n = self.config.transfer, self.robot.n
+        return MotionLimits(
+            transfer.velocity_scale * self.robot.velocity_limits,
+            np.full(n, transfer.acceleration),
+            np.full(n, transfer.jerk),
         )
-        seconds = max(1.0, float(ranges[widest]) / speed)
-        if seconds * rate > MAX_TICKS:
-            raise ConfigError(
-                f"{self.source}: field 'transfer.speed' {speed:g}: a transfer across "
-                f"{self.robot.joint_names[widest]}'s range ({ranges[widest]:.3g}) would take "
-                f"{seconds:.0f} s, more than a run's {MAX_TICKS} ticks at {rate:g} Hz; give at "
-                f"least {float(ranges[widest]) * rate / MAX_TICKS:.3g}"
-            )
+
+    def _check_transfer_speed(self) -> None:
+        """The transfer's limits must let a move across each joint's whole range fit a run
+        (``MAX_TICKS`` at the job's rate); else a ConfigError naming the joint."""
+        ranges = self.robot.limits.upper - self.robot.limits.lower
+        limits, rate = self.motion_limits(), self.config.rate_hz
+        for j in range(ranges.size):
+            step = np.zeros(ranges.size)
+            step[j] = ranges[j]
+            seconds = Edge(np.zeros(ranges.size), step, limits).duration
+            if seconds * rate > MAX_TICKS:
+                raise ConfigError(
+                    f"{self.source}: field 'transfer.velocity_scale' "
+                    f"{self.config.transfer.velocity_scale:g}: a transfer across "
+                    f"{self.robot.joint_names[j]}'s range ({ranges[j]:.3g}) would take "
+                    f"{seconds:.0f} s, more than a run's {MAX_TICKS} ticks at {rate:g} Hz"
+                )
 
     def digest(self) -> str:
         """A fingerprint of what a job's run is drawn from (``summary.json``'s
@@ -318,14 +335,15 @@ class Job:
         else:
             vias = [q, *self._plan(k, q, scene, ik)[1:]]
             objectives = [Posture(config.transfer.weight, q)]
-            speed, dt = config.transfer.speed, 1.0 / config.rate_hz
-            path = JointPath(self.placed, vias, speed, objectives[0], dt)
+            dt = 1.0 / config.rate_hz
+            path = JointPath(self.placed, vias, self.motion_limits(), objectives[0], dt)
             try:
                 check_ticks(path.duration, config.rate_hz)
             except ValueError as exc:
                 raise ConfigError(
                     f"stages[{k}] ({stage.name}): the planned transfer ({len(vias) - 1} "
-                    f"edges) is too long at transfer.speed {speed:g}: {exc}"
+                    f"edges) is too long at transfer.velocity_scale "
+                    f"{config.transfer.velocity_scale:g}: {exc}"
                 ) from None
             waypoints = _ends(path)
         return self._scenario(scene, ik, path, waypoints, f"stages[{k}]"), objectives
@@ -356,10 +374,13 @@ class Job:
         if k not in self._plans:
             stage, transfer = self.config.stages[k], self.config.transfer
             probe = METHODS["qp"](self.robot, scene, ik)
+            margin = np.where(
+                self.robot.is_prismatic, transfer.prismatic_margin, transfer.revolute_margin
+            )
             planner = Planner(
                 lambda x: float(probe.distances(x).distance.min()),
-                self.robot.limits.lower,
-                self.robot.limits.upper,
+                self.robot.limits.lower + margin,
+                self.robot.limits.upper - margin,
                 ik.distances.safety_distance + transfer.margin,
                 ik.distances.safety_distance - 1e-6,
             )

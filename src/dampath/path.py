@@ -5,17 +5,20 @@ waypoints the tool moves on a straight line and turns about a fixed axis
 (``R_a exp(s log(R_a^T R_b))``), both with the quintic rest-to-rest profile
 ``s(tau) = 10 tau^3 - 15 tau^4 + 6 tau^5``: the tool starts and ends every segment at rest,
 so the path starts and ends at rest and its velocity is continuous. A :class:`JointPath`
-(a job's transfer) moves the joints along configurations with the same profile.
+(a job's transfer) moves the joints along straight edges between configurations, each rest
+to rest and time-optimal under velocity, acceleration and jerk limits (Ruckig).
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
 import pinocchio as pin
 
+from dampath.errors import ScenarioError
 from dampath.objective import Posture
 from dampath.robots.robot import Robot
 
@@ -64,32 +67,94 @@ class Reference(Protocol):
     def at(self, t: float) -> tuple[np.ndarray, np.ndarray]: ...
 
 
+@dataclass(frozen=True)
+class MotionLimits:
+    """A transfer's limits, each (n,) per joint in its own unit (m for the platform, rad for
+    the joints): ``velocity`` (/s), ``acceleration`` (/s^2) and ``jerk`` (/s^3), all > 0."""
+
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    jerk: np.ndarray
+
+
+class Edge:
+    """One straight edge a -> b (n,), rest to rest, time-optimal under ``limits`` (Ruckig,
+    the `plan` extra), stretched to ``duration`` (s) when that is longer.
+
+    The edge's parameter s in [0, 1] follows a 1-dof jerk-limited profile whose limits are
+    the tightest of the joints' scaled by their share of the edge, v_s = min_j v_j / |b_j -
+    a_j| (and a_s, j_s alike): each joint's q_j(t) = a_j + s(t) (b_j - a_j) keeps its own
+    limits, and the configuration never leaves the segment the planner checked."""
+
+    def __init__(self, a: np.ndarray, b: np.ndarray, limits: MotionLimits, duration: float = 0.0):
+        try:
+            from ruckig import InputParameter, Result, Ruckig, Trajectory
+        except ImportError as exc:  # pragma: no cover - the extra is installed by make
+            raise ScenarioError(
+                f"a transfer's time law needs Ruckig: pip install 'dampath[plan]' ({exc})"
+            ) from None
+
+        self.a, self.step = a, b - a
+        moved = np.abs(self.step) > 0.0
+        self.trajectory = None
+        self.duration = duration
+        if not moved.any():
+            return
+        share = np.abs(self.step[moved])
+        bound = [float(np.min(getattr(limits, k)[moved] / share)) for k in _KINDS]
+        motion = InputParameter(1)
+        motion.current_position, motion.target_position = [0.0], [1.0]
+        motion.max_velocity, motion.max_acceleration, motion.max_jerk = ([x] for x in bound)
+        if duration > 0.0:
+            motion.minimum_duration = duration
+        self.trajectory = Trajectory(1)
+        result = Ruckig(1).calculate(motion, self.trajectory)
+        if result not in (Result.Working, Result.Finished):  # pragma: no cover - ruckig's
+            raise ValueError(f"no time law for the edge ({result}) under {bound}")
+        self.duration = float(self.trajectory.duration)
+
+    def at(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """q (n,) and dq/dt (n,) at ``t`` (s, clamped to the edge)."""
+        if self.trajectory is None:
+            return self.a.copy(), np.zeros_like(self.a)
+        position, velocity, _ = self.trajectory.at_time(min(max(t, 0.0), self.duration))
+        return self.a + position[0] * self.step, velocity[0] * self.step
+
+
+_KINDS = ("velocity", "acceleration", "jerk")
+
+
 class JointPath:
     """A transfer's reference: the configurations ``vias`` (k, n), from the robot's own,
-    each edge with the quintic rest-to-rest profile of ``ToolPath``, at most ``speed`` on
-    the joint that moves most, at least 1 s long, a whole number of ticks ``dt`` (s).
-    ``at(t)`` gives the tool's pose (forward kinematics of ``robot``, placed in the world)
-    and twist ``J(q_r) dq_r/dt`` at q_r(t), and sets ``posture.reference`` to q_r(t): the
-    tick at t pulls the arm's self-motion towards the planned configuration."""
+    each edge an :class:`Edge` (rest to rest, time-optimal under ``limits``, then rounded
+    up to a whole number of ticks ``dt``, s, and at least one). ``at(t)`` gives the tool's
+    pose (forward kinematics of ``robot``, placed in the world) and twist ``J(q_r)
+    dq_r/dt`` at q_r(t), and sets ``posture.reference`` to q_r(t): the tick at t pulls the
+    arm's self-motion towards the planned configuration."""
 
     def __init__(
-        self, robot: Robot, vias: list[np.ndarray], speed: float, posture: Posture, dt: float
+        self,
+        robot: Robot,
+        vias: list[np.ndarray],
+        limits: MotionLimits,
+        posture: Posture,
+        dt: float,
     ) -> None:
         self.robot, self.vias, self.posture = robot, np.array(vias), posture
-        spans = [
-            max(1.0, float(np.abs(b - a).max()) / speed)
-            for a, b in zip(vias[:-1], vias[1:], strict=True)
-        ]
-        spans = [dt * math.ceil(span / dt - 1e-9) for span in spans]
-        self.times = np.concatenate([[0.0], np.cumsum(spans)])
+        self.edges = []
+        for a, b in zip(self.vias[:-1], self.vias[1:], strict=True):
+            fastest = Edge(a, b, limits).duration
+            ticks = max(1, math.ceil(fastest / dt - 1e-9))
+            self.edges.append(Edge(a, b, limits, ticks * dt))
+        self.times = np.concatenate([[0.0], np.cumsum([e.duration for e in self.edges])])
         self.duration = float(self.times[-1])
         self.poses = [robot.fk(vias[0]), robot.fk(vias[-1])]
 
     def configuration(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """q_r(t) (n,) and dq_r/dt (n,)."""
-        k, s, ds = quintic(self.times, t)
-        step = self.vias[k + 1] - self.vias[k]
-        return self.vias[k] + s * step, ds * step
+        t = min(max(t, 0.0), self.duration)
+        k = min(int(np.searchsorted(self.times, t, side="right")) - 1, len(self.edges) - 1)
+        return self.edges[k].at(t - self.times[k])
 
     def at(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         q, dq = self.configuration(t)

@@ -1,18 +1,26 @@
-"""A joint-space path planner above the tick: RRT-connect (Kuffner and LaValle, 2000) with
-random shortcuts, for the moves the tick cannot find alone (an arm that must change its
-posture branch between two tasks, say).
+"""Joint-space transfers above the tick, planned by OMPL (the `plan` extra): RRT-Connect
+(Kuffner and LaValle, 2000) in the box of the joint limits, then OMPL's path simplifier
+(vertex reduction and shortcuts; not its B-spline smoothing, whose many short edges would
+each be a rest-to-rest move of the time law, ``path.JointPath``).
 
-A configuration is free when ``clearance(q)`` (m: the smallest distance of the robot and
-what it holds to the scene and to itself) exceeds the plan's floor; an edge is free when
-every configuration on it, at steps of at most ``step`` (rad or m, per joint), is. The
-floor is ``margin``, or less where the start or the goal is nearer an obstacle (a robot
-held at d_s by a damper), but never below ``least``. The path is a
-list of configurations (n,), from ``start`` to ``goal``, every edge free. Seeded: the same
-inputs give the same path.
+dampath gives OMPL only what it cannot know: the validity of a configuration and the
+resolution of an edge's checks. A configuration is free when ``clearance(q)`` (m: the
+smallest distance of the robot and what it holds to the scene and to itself) exceeds the
+plan's floor; an edge is free when every configuration on it, at Euclidean steps of at most
+``step`` (rad or m, so at most ``step`` per joint), is (OMPL's discrete motion validator).
+The floor is ``margin``, or less where the start or the goal is nearer an obstacle (a robot
+held at d_s by a damper), but never below ``least``. The path is a list of configurations
+(n,), from ``start`` to ``goal``, every edge free.
+
+Seeded: OMPL's generator of seeds is reset to the plan's seed before each plan, so the
+same inputs give the same path (OMPL's seeds are process-wide: plans in one process run
+one at a time). The search ends after ``checks`` configurations checked, a count, not a
+time, so that a loaded machine finds the same path; ``seconds`` is only a guard.
 """
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 
 import numpy as np
@@ -23,27 +31,24 @@ from dampath.errors import ScenarioError
 Clearance = Callable[[np.ndarray], float]
 
 
-class _Tree:
-    """Configurations and, for each, the index of its parent (-1 for the root)."""
-
-    def __init__(self, root: np.ndarray) -> None:
-        self.nodes, self.parents = [root], [-1]
-
-    def nearest(self, q: np.ndarray) -> int:
-        return int(np.argmin(np.linalg.norm(np.array(self.nodes) - q, axis=1)))
-
-    def branch(self, k: int) -> list[np.ndarray]:
-        """The path from the root to node ``k``."""
-        out = []
-        while k >= 0:
-            out.append(self.nodes[k])
-            k = self.parents[k]
-        return out[::-1]
+def _ompl():
+    """OMPL's base, geometric and util modules, or a one-line error naming the extra."""
+    try:
+        from ompl import base, geometric, util
+    except ImportError as exc:  # pragma: no cover - the extra is installed by make
+        raise ScenarioError(
+            "joint-space transfers need OMPL's Python bindings: pip install 'dampath[plan]'"
+            f" ({exc})"
+        ) from None
+    if util.getLogLevel().value < util.LOG_WARN.value:  # its progress notes: not for users
+        util.setLogLevel(util.LOG_WARN)
+    return base, geometric, util
 
 
 class Planner:
-    """RRT-connect in the box ``lower``..``upper`` (n,) of joint values; ``extend`` (rad or
-    m) the longest edge a tree grows by at once."""
+    """Transfers in the box ``lower``..``upper`` (n,) of joint values (a caller keeps a
+    margin from the hard limits by giving a smaller box; it is widened to hold the start
+    and the goal), through OMPL."""
 
     def __init__(
         self,
@@ -53,25 +58,23 @@ class Planner:
         margin: float,
         least: float,
         *,
-        step: float = 0.03,
-        extend: float = 0.3,
-        iterations: int = 100_000,
-        shortcuts: int = 300,
+        step: float = 0.01,
+        checks: int = 200_000,
+        seconds: float = 600.0,
     ) -> None:
-        self.clearance, self.lower, self.upper = clearance, lower, upper
+        self.clearance = clearance
+        self.lower, self.upper = np.asarray(lower, float), np.asarray(upper, float)
         self.margin, self.least, self.floor = margin, least, margin
-        self.step, self.extend, self.iterations, self.shortcuts = (
-            step,
-            extend,
-            iterations,
-            shortcuts,
-        )
+        self.step, self.checks, self.seconds = step, checks, seconds
+        self.checked = 0  # configurations checked by the last plan
 
     def free(self, q: np.ndarray) -> bool:
+        self.checked += 1
         return self.clearance(q) > self.floor
 
     def edge_free(self, a: np.ndarray, b: np.ndarray) -> bool:
-        """Every configuration from ``a`` (excluded) to ``b``, at steps of at most ``step``."""
+        """Every configuration from ``a`` (excluded) to ``b``, at steps of at most ``step``
+        per joint (the check OMPL's validator makes, for a path given to it)."""
         count = max(1, int(np.ceil(np.abs(b - a).max() / self.step)))
         return all(self.free(a + (b - a) * s) for s in np.linspace(0.0, 1.0, count + 1)[1:])
 
@@ -86,48 +89,58 @@ class Planner:
                     f"an obstacle (clearance {ends[name]:.4f} m)"
                 )
         self.floor = min(self.margin, *ends.values()) - 1e-9
-        rng = np.random.default_rng(seed)
-        path = [start, goal] if self.edge_free(start, goal) else self._connect(start, goal, rng)
-        return self._shortcut(path, rng)
+        self.checked = 0
+        if self.edge_free(start, goal):
+            return [start, goal]
+        return [start, *self._search(start, goal, seed)[1:-1], goal]
 
-    def _grow(self, tree: _Tree, q: np.ndarray) -> np.ndarray | None:
-        """Grow ``tree`` from its nearest node towards ``q`` by at most ``extend``."""
-        k = tree.nearest(q)
-        near = tree.nodes[k]
-        gap = np.linalg.norm(q - near)
-        new = q if gap <= self.extend else near + (q - near) * self.extend / gap
-        if not self.edge_free(near, new):
-            return None
-        tree.nodes.append(new)
-        tree.parents.append(k)
-        return new
-
-    def _connect(
-        self, start: np.ndarray, goal: np.ndarray, rng: np.random.Generator
-    ) -> list[np.ndarray]:
-        grow, other = _Tree(start), _Tree(goal)
-        for _ in range(self.iterations):
-            new = self._grow(grow, rng.uniform(self.lower, self.upper))
-            while new is not None:  # the other tree reaches for the new node
-                reached = self._grow(other, new)
-                if reached is None:
-                    break
-                if np.array_equal(reached, new):
-                    a, b = grow.branch(len(grow.nodes) - 1), other.branch(len(other.nodes) - 1)
-                    path = a + b[::-1][1:]
-                    return path if path[0] is start else path[::-1]
-            grow, other = other, grow
-        raise ScenarioError(
-            f"no transfer found from {np.round(start, 3).tolist()} to "
-            f"{np.round(goal, 3).tolist()} in {self.iterations} iterations"
+    def _search(self, start: np.ndarray, goal: np.ndarray, seed: int) -> list[np.ndarray]:
+        base, geometric, util = _ompl()
+        n = start.size
+        level = util.getLogLevel()
+        util.setLogLevel(util.LOG_NONE)  # reseeding is reported as an error; it is meant
+        util.RNG.setSeed(seed + 1)  # OMPL ignores a seed of 0
+        util.setLogLevel(level)
+        space = base.RealVectorStateSpace(n)
+        bounds = base.RealVectorBounds(n)
+        lower = np.minimum(self.lower, np.minimum(start, goal))  # the ends inside the box
+        upper = np.maximum(self.upper, np.maximum(start, goal))
+        for j in range(n):
+            bounds.setLow(j, float(lower[j]))
+            bounds.setHigh(j, float(upper[j]))
+        space.setBounds(bounds)
+        setup = geometric.SimpleSetup(space)
+        setup.setStateValidityChecker(lambda s: self.free(np.array([s[j] for j in range(n)])))
+        info = setup.getSpaceInformation()
+        info.setStateValidityCheckingResolution(self.step / space.getMaximumExtent())
+        ends = []
+        for q in (start, goal):
+            state = info.allocState()
+            for j in range(n):
+                state[j] = float(q[j])
+            ends.append(state)
+        setup.setStartAndGoalStates(*ends)
+        setup.setPlanner(geometric.RRTConnect(info))
+        began = time.monotonic()
+        stop = base.PlannerTerminationCondition(
+            lambda: self.checked >= self.checks or time.monotonic() - began > self.seconds
         )
-
-    def _shortcut(self, path: list[np.ndarray], rng: np.random.Generator) -> list[np.ndarray]:
-        """Join random pairs of the path's configurations where the straight edge is free."""
-        for _ in range(self.shortcuts):
-            if len(path) < 3:
+        solved = setup.solve(stop)
+        if not setup.haveExactSolutionPath():
+            raise ScenarioError(
+                f"no transfer found from {np.round(start, 3).tolist()} to "
+                f"{np.round(goal, 3).tolist()} in {self.checked} configurations checked "
+                f"({solved}, {time.monotonic() - began:.1f} s)"
+            )
+        simplifier = setup.getPathSimplifier()
+        path = setup.getSolutionPath()
+        for _ in range(5):  # until a round shortens nothing
+            changed = simplifier.reduceVertices(path)
+            changed |= simplifier.partialShortcutPath(path)
+            changed |= simplifier.collapseCloseVertices(path)
+            if not changed:
                 break
-            i, j = sorted(rng.choice(len(path), 2, replace=False))
-            if j - i > 1 and self.edge_free(path[i], path[j]):
-                path = path[: i + 1] + path[j:]
-        return path
+        simplifier.reduceVertices(path)
+        return [
+            np.array([path.getState(k)[j] for j in range(n)]) for k in range(path.getStateCount())
+        ]
