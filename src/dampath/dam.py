@@ -10,10 +10,11 @@ outline is (x, z) corners, m, in order.
 
 Seated at a roll ``roll`` (rad) about the nozzle's axis, every plate lies in the plane at
 the seat's depth, its frame at ``offset`` (m) from the axis along (cos, sin)(roll - 90 deg)
-in the nozzle's frame (z the axis, into the nozzle), turned by rpy (90 deg, 0, roll); a D
-on the far side of the axis is the same plate half a turn further (roll + 180 deg) at its
-distance. The seat's depth is derived from the plant's ring: the plate's face rests
-``standoff`` (m) before the ring's face (the gripper's compliance takes the last of it).
+in the nozzle's frame (z the axis, into the nozzle; a negative offset lies on the far
+side), turned by rpy (90 deg, 0, roll); the far D is the near one's plate, turned half a
+turn further (roll + 180 deg). The seat's depth is derived from the plant's ring: the
+plate's face rests ``standoff`` (m) before the ring's face (the gripper's compliance takes
+the last of it).
 """
 
 from __future__ import annotations
@@ -25,8 +26,9 @@ import numpy as np
 
 from dampath.errors import ConfigError
 
-#: Aluminium's density, kg/m^3 (the 6061 alloy's 2.70 g/cm^3: ASM Aerospace Specification
-#: Metals, "Aluminum 6061-T6", https://asm.matweb.com/search/SpecificMaterial.asp?bassnum=ma6061t6).
+#: Aluminium's density, kg/m^3: the 6061 alloy's 2.7 g/cm^3 (0.0975 lb/in^3), as
+#: material-properties.org, "What is Density of Aluminium Alloys - 6061 Alloy", gives it. That
+#: the dam is of 6061 is an ESTIMATE (docs/plants.md, The dam).
 ALUMINIUM = 2700.0
 
 
@@ -34,7 +36,8 @@ ALUMINIUM = 2700.0
 class DamSegment:
     """One plate of the dam: its ``name``, ``outline`` (k, 2) of (x, z) corners (m), its
     ``thickness`` (m), the ``offset`` (m) of its frame from the nozzle's axis when seated
-    (signed: negative on the far side), its ``mass`` (kg) and its ``width`` (m, its extent
+    (signed: negative on the far side), its ``mass`` (kg), whether it is ``turned`` half a
+    turn when seated (the far D, the near one's plate), and its ``width`` (m, its extent
     along z, the side it passes the manway by together with its thickness)."""
 
     name: str
@@ -42,6 +45,7 @@ class DamSegment:
     thickness: float
     offset: float
     mass: float
+    turned: bool = False
 
     @property
     def width(self) -> float:
@@ -54,10 +58,9 @@ class DamSegment:
     def seat(self, roll: float, depth: float) -> tuple[tuple[float, ...], tuple[float, ...]]:
         """The seated frame (xyz m, rpy rad) in the nozzle's frame at ``roll`` (rad) about
         its axis, the plate's mid-plane at ``depth`` (m from the mouth)."""
-        turn = roll + (math.pi if self.offset < 0.0 else 0.0)
-        away = turn - math.pi / 2
-        distance = abs(self.offset)
-        xyz = (distance * math.cos(away), distance * math.sin(away), depth)
+        turn = roll + (math.pi if self.turned else 0.0)
+        away = roll - math.pi / 2
+        xyz = (self.offset * math.cos(away), self.offset * math.sin(away), depth)
         return xyz, (math.pi / 2, 0.0, math.atan2(math.sin(turn), math.cos(turn)))
 
 
@@ -89,7 +92,7 @@ def cut_dam(
     if not 2 <= segments <= 9:
         raise ConfigError(f"field 'segments' must be 2 to 9, got {segments}")
     r = bore_diameter / 2 - seal_gap
-    if not (bore_diameter > 0 and 0 <= seal_gap and r > 0 and 0 <= joint_gap and thickness > 0):
+    if not (bore_diameter > 0 and seal_gap >= 0 and r > 0 and joint_gap >= 0 and thickness > 0):
         raise ConfigError(
             f"field 'bore_diameter' {bore_diameter} m, 'seal_gap' {seal_gap} m, 'joint_gap' "
             f"{joint_gap} m, 'thickness' {thickness} m: need a disc left (bore > 2 seal_gap)"
@@ -107,10 +110,9 @@ def cut_dam(
     shares = []  # (below, above): what each chord's two pieces give up to its joint (m)
     for k in range(segments - 1):
         below_is_d, above_is_d = k == 0, k + 1 == segments - 1
-        if below_is_d != above_is_d:  # a D and a strip: the strip gives the whole joint
+        below = joint_gap / 2  # a D and a strip: the strip gives the whole joint
+        if below_is_d != above_is_d:
             below = 0.0 if below_is_d else joint_gap
-        else:
-            below = joint_gap / 2
         shares.append((below, joint_gap - below))
     pieces = []
     for k in range(segments):
@@ -125,7 +127,8 @@ def cut_dam(
             offset = (low + high) / 2
             outline = _strip_outline(r, low, high, max(3, arc_points // 2 - 1))
         mass = _area(outline) * thickness * density
-        pieces.append(DamSegment(name, outline, thickness, float(offset), float(mass)))
+        piece = DamSegment(name, outline, thickness, float(offset), float(mass), k == 0)
+        pieces.append(piece)
     return pieces
 
 
