@@ -13,13 +13,14 @@ held at d_s by a damper), but never below ``least``. The path is a list of confi
 (n,), from ``start`` to ``goal``, every edge free.
 
 Seeded: OMPL's generator of seeds is reset to the plan's seed before each plan, so the
-same inputs give the same path (OMPL's seeds are process-wide: plans in one process run
-one at a time). The search ends after ``checks`` configurations checked, a count, not a
+same inputs give the same path (OMPL's seeds are process-wide: plans in one process take
+turns, behind a lock). The search ends after ``checks`` configurations checked, a count, not a
 time, so that a loaded machine finds the same path; ``seconds`` is only a guard.
 """
 
 from __future__ import annotations
 
+import threading
 import time
 from collections.abc import Callable
 
@@ -29,6 +30,9 @@ from dampath.errors import ScenarioError
 
 #: clearance(q) -> the smallest distance (m) at configuration q.
 Clearance = Callable[[np.ndarray], float]
+
+#: OMPL's generator of seeds is process-wide: one plan at a time, each from its own seed.
+_ONE_AT_A_TIME = threading.Lock()
 
 
 def _ompl():
@@ -92,7 +96,8 @@ class Planner:
         self.checked = 0
         if self.edge_free(start, goal):
             return [start, goal]
-        return [start, *self._search(start, goal, seed)[1:-1], goal]
+        with _ONE_AT_A_TIME:
+            return [start, *self._search(start, goal, seed)[1:-1], goal]
 
     def _search(self, start: np.ndarray, goal: np.ndarray, seed: int) -> list[np.ndarray]:
         base, geometric, util = _ompl()
