@@ -18,7 +18,15 @@ from dampath.scenes.channel_head import direction
 
 def test_channel_head_parts_and_robot_base_on_manway_axis(scene):
     names = [part.name for part in scene.parts]
-    assert names == ["bowl", "tube_sheet", "divider_plate", "manway", "nozzle", "nozzle_ring"]
+    assert names == [
+        "bowl",
+        "tube_sheet",
+        "divider_plate",
+        "manway",
+        "nozzle",
+        "nozzle_ring",
+        "nozzle_cap",
+    ]
     assert all(len(part.solids) > 0 for part in scene.parts)
     base = scene.base_pose
     data = yaml.safe_load((CONFIGS / "channel_head.yaml").read_text())
@@ -171,6 +179,25 @@ def test_seating_ring_distance(scene):
     )
 
 
+@pytest.mark.parametrize("offset", [0.0, 0.25, 0.5])
+def test_the_nozzle_is_closed_at_its_safe_end(scene, offset):
+    """A probe on the nozzle's outer end, anywhere across the bore, is in the cap (the pipe
+    beyond the safe end is not modelled, so it is closed); 0.1 m before the end, on the axis
+    (0.1 m from the wall at most), it is 0.1 m less its radius from it."""
+    nozzle = scene.builder.nozzle
+    axis = direction(nozzle.azimuth, nozzle.elevation)
+    side = np.cross(axis, [0.0, 0.0, 1.0])
+    side /= np.linalg.norm(side)
+    r_bore = 0.5 * nozzle.bore_diameter
+    end = math.sqrt(scene.builder.bowl.inner_radius**2 - nozzle.mouth_radius**2) + nozzle.length
+    across = side * offset * r_bore * 0.99
+    parts, _ = probe_distances(scene, axis * (end + 0.01) + across, radius=0.005)
+    assert parts["nozzle_cap"] < 0.0
+    if offset == 0.0:
+        parts, _ = probe_distances(scene, axis * (end - 0.1), radius=0.02)
+        assert parts["nozzle_cap"] == pytest.approx(0.08, abs=1e-6)
+
+
 def test_penetration_gives_negative_distance_and_normal(scene):
     half = 0.5 * scene.builder.divider_plate.thickness
     point = np.array([half + 0.03, 0.2, -0.6])  # probe of radius 0.05: 0.02 m into the plate
@@ -218,9 +245,9 @@ def sized(radius: float, tolerance: float, bores: float = 1.0, wall: float | Non
 @pytest.mark.parametrize(
     ("mutate", "count"),
     [
-        (sized(10.0, 0.0005), 19782),  # the largest bowl at the finest tolerance
-        (sized(10.0, 0.0005, 4.0, 1.0), 20885),  # and bores 1.6 and 4.3 m wide
-        (sized(1.65, 0.0005), 4258),  # the shipped bowl at the finest tolerance
+        (sized(10.0, 0.0005), 19783),  # the largest bowl at the finest tolerance
+        (sized(10.0, 0.0005, 4.0, 1.0), 20886),  # and bores 1.6 and 4.3 m wide
+        (sized(1.65, 0.0005), 4259),  # the shipped bowl at the finest tolerance
     ],
 )
 def test_a_scene_beyond_its_solid_budget_is_refused_up_front_with_the_count(
@@ -242,12 +269,12 @@ def test_a_scene_beyond_its_solid_budget_is_refused_up_front_with_the_count(
 
 def test_max_solids_raises_the_budget(tmp_path):
     path = write_scene(tmp_path, sized(1.65, 0.001))
-    with pytest.raises(ConfigError, match="2146 convex solids, more than max_solids 2000"):
+    with pytest.raises(ConfigError, match="2147 convex solids, more than max_solids 2000"):
         load_scene(path)
     data = yaml.safe_load(path.read_text())
     data["max_solids"] = 2200
     path.write_text(yaml.safe_dump(data))
-    assert sum(len(part.solids) for part in load_scene(path).parts) == 2146
+    assert sum(len(part.solids) for part in load_scene(path).parts) == 2147
 
 
 @pytest.mark.slow  # over 1.5 s: not in make test-fast
@@ -273,10 +300,10 @@ def test_the_count_before_building_is_the_count_built(tmp_path, larger, toleranc
 
 @pytest.mark.slow
 def test_a_scene_at_its_budget_builds_its_distance_engine_in_reasonable_time(tmp_path, kaerot):
-    """1965 solids (facet_tolerance 1.1 mm): accepted, and its engine built within a minute
+    """1966 solids (facet_tolerance 1.1 mm): accepted, and its engine built within a minute
     (12.5 s measured here)."""
     scene = load_scene(write_scene(tmp_path, sized(1.65, 0.0011)))
-    assert sum(len(part.solids) for part in scene.parts) == 1965
+    assert sum(len(part.solids) for part in scene.parts) == 1966
     start = time.perf_counter()
     exact_engine(kaerot.placed(scene.base_pose), scene)
     assert time.perf_counter() - start < 60.0

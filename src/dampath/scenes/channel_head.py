@@ -6,7 +6,9 @@ tube sheet; z up, towards the tube sheet; x into the working plenum, across the 
 (which lies in the y-z plane). Directions on the bowl are given by an azimuth about z from +x
 and an elevation from the tube-sheet plane (negative: below it), both in rad.
 
-Parts: ``bowl``, ``tube_sheet``, ``divider_plate``, ``manway``, ``nozzle``, ``nozzle_ring``.
+Parts: ``bowl``, ``tube_sheet``, ``divider_plate``, ``manway``, ``nozzle``, ``nozzle_ring``,
+``nozzle_cap`` (a plate across the nozzle's outer end, the safe end: it stands for the pipe
+beyond, which is not modelled, so that nothing reaches there unchecked).
 The concave inside of the bowl and of the bores is tiled by thick convex panels whose inner
 faces are chords of the true surface: they stand in front of it by at most
 ``facet_tolerance``, never behind it, so the distances are conservative and exact to that
@@ -37,6 +39,8 @@ CELL_SPAN = 2 * OVERLAP - 1
 SIDE_MARGIN = 0.9
 #: m: how far past a bore's mouth the collar of its wall reaches (it overlaps the wall).
 COLLAR = 0.01
+#: The nozzle cap: its thickness (m) and the corners of its polygon (circumscribing the wall).
+CAP_THICKNESS, CAP_CORNERS = 0.05, 32
 
 #: A length of the channel head (m), in (0, 10].
 Length = bounded(0.0, 10.0, open_low=True)
@@ -496,7 +500,7 @@ def solid_count(config: ChannelHead) -> int:
         count += sectors * layers + sum(_frustum_sectors(config, a, b) for a, b in walls)
     r_nozzle, ring = 0.5 * config.nozzle.bore_diameter, config.nozzle.ring
     sectors, _ = _annulus_tiling(config, (r_nozzle - ring.width, r_nozzle + 0.01), False)
-    return count + sectors
+    return count + sectors + 1  # and the cap
 
 
 def build_parts(config: ChannelHead) -> tuple[Part, ...]:
@@ -538,7 +542,20 @@ def build_parts(config: ChannelHead) -> tuple[Part, ...]:
                 seat + ring.thickness,
             ),
         ),
+        Part("nozzle_cap", (nozzle_cap(config),)),
     )
+
+
+def nozzle_cap(config: ChannelHead) -> Solid:
+    """A plate ``CAP_THICKNESS`` m thick across the nozzle's outer end (its bowl-side face
+    on the end), wide enough to cover the bore and its wall: the pipe beyond the safe end
+    is space the model does not hold, so it is closed (a conservative stand-in)."""
+    nozzle = config.nozzle
+    frame, end = bore_frame(nozzle), bore_outer_end(config, nozzle)
+    radius = (0.5 * nozzle.bore_diameter + nozzle.wall_thickness) / math.cos(math.pi / CAP_CORNERS)
+    angles = np.linspace(0.0, 2 * math.pi, CAP_CORNERS, endpoint=False)
+    ring = radius * (np.outer(np.cos(angles), frame[:, 0]) + np.outer(np.sin(angles), frame[:, 1]))
+    return prism(ring + end * frame[:, 2], ring + (end + CAP_THICKNESS) * frame[:, 2])
 
 
 def bore_wall(config: ChannelHead, bore: BoreConfig) -> tuple[Solid, ...]:
