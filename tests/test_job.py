@@ -470,11 +470,12 @@ def test_a_slow_transfer_runs_or_is_refused_up_front(tmp_path, capsys):
 def test_a_planned_transfer_longer_than_a_run_is_one_line_before_it_runs(tmp_path, monkeypatch):
     import dampath.scenario
 
-    job = Job.from_yaml(slow_transfer_job(tmp_path, 0.05))
-    monkeypatch.setattr(dampath.scenario, "MAX_TICKS", 500)  # the 6 s transfer: 1200 ticks
+    job = Job.from_yaml(slow_transfer_job(tmp_path, 0.05 / 1.5))
+    monkeypatch.setattr(dampath.scenario, "MAX_TICKS", 500)  # the 6.2 s transfer: 1240 ticks
     with pytest.raises(ConfigError, match=r"stages\[0\] \(slow\): the planned transfer") as error:
         run_job(job, ["qp"])
-    assert "1200 ticks; a run takes 1 to 500" in str(error.value)
+    ticks = round(rest_to_rest_time(0.3, 0.05, 1.0, 5.0) * RATE)
+    assert f"{ticks} ticks; a run takes 1 to 500" in str(error.value) and ticks == 1240
 
 
 def test_the_pictures_of_a_job_longer_than_an_hour_are_drawn_in_its_plant():
