@@ -1,0 +1,107 @@
+"""Kinematic screening: the configurations that put the tool on a pose, from many seeds, and
+their clearance in the plant; what a planner tries before it runs a stage tick by tick.
+
+Each seed converges by the tick itself (a QP solver of ``methods.make``, its joint limits
+and the held payload's rows kept, the plant's parts left out, so that a seed inside an
+obstacle still moves): the target steps from the tool towards the pose by at most
+``reach`` (m) and ``turn`` (rad) a step (the task refuses a target far from the tool), the
+tick's answer integrated over ``dt`` (s). A seed has converged when the tool is within
+``tolerance`` (m, rad) of the pose; a tick whose task is relaxed still moves towards it (a
+step beyond the velocity limits, a joint at its limit), one the method gives up on ends
+the seed. Configurations less than ``distinct`` (rad or m, on
+every joint) from one already found are the same solution. Each is then measured in the
+whole scene: its clearance (m, the smallest signed distance of any monitored pair) and that
+pair's name.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Iterable
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from dampath import kernels
+from dampath.config import IKConfig
+from dampath.methods import METHODS
+from dampath.result import StepStatus
+from dampath.robots.robot import Robot
+from dampath.scene import Scene
+from dampath.solver import IKSolver
+
+#: The ticks that move towards the target: solved, or the task relaxed (a target too far
+#: for the velocity limits in one tick, a joint at its limit) or a return into the limits.
+MOVING = (StepStatus.SOLVED, StepStatus.TASK_RELAXED, StepStatus.RECOVERING)
+
+
+@dataclass(frozen=True)
+class Reached:
+    """A configuration ``q`` (n,) that puts the tool on the pose, its ``clearance`` (m) in
+    the scene and the ``nearest`` monitored pair (``body/part``)."""
+
+    q: np.ndarray
+    clearance: float
+    nearest: str
+
+
+def reach_pose(
+    robot: Robot,
+    scene: Scene,
+    ik: IKConfig,
+    pose: np.ndarray,
+    seeds: Iterable[np.ndarray],
+    *,
+    dt: float = 0.05,
+    steps: int = 400,
+    reach: float = 0.05,
+    turn: float = 0.2,
+    tolerance: tuple[float, float] = (1e-4, 1e-3),
+    distinct: float = 0.05,
+) -> list[Reached]:
+    """The distinct configurations the ``seeds`` (each (n,)) converge to on ``pose`` (4x4,
+    world), the clearest first."""
+    free = METHODS["qp"](robot, dataclasses.replace(scene, parts=()), ik)
+    whole = METHODS["qp"](robot, scene, ik)
+    lower, upper = robot.limits.lower, robot.limits.upper
+    found: list[Reached] = []
+    for seed in seeds:
+        start = np.clip(np.asarray(seed, dtype=float), lower, upper)
+        q = converge(free, pose, start, dt, steps, reach, turn, tolerance)
+        if q is None or any(np.abs(q - r.q).max() < distinct for r in found):
+            continue
+        report = whole.distances(q)
+        k = int(np.argmin(report.distance))
+        found.append(Reached(q, float(report.distance[k]), report.names[k]))
+    return sorted(found, key=lambda r: -r.clearance)
+
+
+def converge(
+    solver: IKSolver,
+    pose: np.ndarray,
+    q: np.ndarray,
+    dt: float,
+    steps: int,
+    reach: float,
+    turn: float,
+    tolerance: tuple[float, float],
+) -> np.ndarray | None:
+    """``q`` moved by ``solver``'s ticks until the tool is on ``pose``, or None when it is
+    not within ``steps`` (a tick that is not solved ends it)."""
+    still = np.zeros(6)
+    for _ in range(steps):
+        here = solver.fk(q)
+        error = kernels.pose_error(here, pose)
+        position, angle = float(np.linalg.norm(error[:3])), float(np.linalg.norm(error[3:]))
+        if position <= tolerance[0] and angle <= tolerance[1]:
+            return q
+        share = min(1.0, reach / max(position, 1e-12), turn / max(angle, 1e-12))
+        target = np.eye(4)
+        target[:3, 3] = here[:3, 3] + share * error[:3]
+        target[:3, :3] = pin.exp3(share * error[3:]) @ here[:3, :3]
+        result = solver.step(q, still, dt, target)
+        if result.status not in MOVING:
+            return None
+        q = q + dt * result.qdot
+    return None
