@@ -30,3 +30,6 @@ thickness: 0.05
 # half the thickness); its y (the normal) is the tool's z.
 xyz: [-0.25, 0.0, 0.045]
 rpy: [1.5707963, 0.0, 0.0]
+# kg: aluminium 6061 (2.7 g/cm^3) over the outline and thickness, as dampath.dam.cut_dam gives
+# it; the material is an ESTIMATE (docs/plants.md, The dam)
+mass: 26.13

@@ -25,3 +25,6 @@ thickness: 0.05
 # Face grip 0.14 m from the chord's end and 0.10 m from the chord.
 xyz: [0.23, 0.10, 0.045]
 rpy: [1.5707963, 0.0, 0.0]
+# kg: aluminium 6061 (2.7 g/cm^3) over the outline and thickness, as dampath.dam.cut_dam gives
+# it; the material is an ESTIMATE (docs/plants.md, The dam)
+mass: 18.53

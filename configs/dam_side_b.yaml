@@ -28,3 +28,6 @@ thickness: 0.05
 # Face grip 0.14 m from the other end of the chord than dam_side.yaml's, 0.10 m from it.
 xyz: [-0.23, 0.10, 0.045]
 rpy: [1.5707963, 0.0, 0.0]
+# kg: aluminium 6061 (2.7 g/cm^3) over the outline and thickness, as dampath.dam.cut_dam gives
+# it; the material is an ESTIMATE (docs/plants.md, The dam)
+mass: 18.53

@@ -17,6 +17,11 @@ robot:
       anchor: {size: [0.30, 0.30, 0.06], xyz: [0.0, 0.0, -0.17]}
       mast: {size: [0.08, 0.08, 0.74], xyz: [0.0, 0.0, 0.23]}
     riders: [carriage, link1]
+    anchor: [0.0, 0.0, -0.2]          # the anchor's face on the tube sheet (base frame, m)
+    anchor_moment: 1250.0             # N m the tube-end grippers bear: ESTIMATE (no public
+                                      # rating): the largest moment of the arm holding the
+                                      # 26 kg centre segment, 985 N m over 20,000 random
+                                      # configurations, times 1.25 (docs/robot.md, Loads)
 
 geometry:
   bowl:

@@ -1,13 +1,16 @@
 """The checks of a run after every tick (:func:`judge`): joint limits and clearance at the
 new configuration (the real geometry), the tool's error against its path, the solver's
-status; what failed, if anything, as a :class:`Verdict`."""
+status, the static loads (each joint's gravity torque against its effort limit, the moment
+on the mount's anchor against what it bears: :mod:`dampath.loads`); what failed, if
+anything, as a :class:`Verdict`."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
+from dampath.loads import Loads
 from dampath.qp import ROW_TOLERANCE
 from dampath.robots.robot import Robot
 from dampath.scenario import Scenario
@@ -20,16 +23,22 @@ LIMIT_TOLERANCE = 1e-9
 
 @dataclass(frozen=True)
 class Verdict:
-    """What went wrong in a run, if anything: each list holds (tick, time s, what)."""
+    """What went wrong in a run, if anything: each list holds (tick, time s, what). The
+    loads' peaks over the run: ``torque_share`` by joint, the largest |tau_j| / its limit,
+    ``anchor_moment`` (N m) the largest |M| about the anchor (0 without one)."""
 
     tracking: list[tuple[int, float, str]]
     limits: list[tuple[int, float, str]]
     collisions: list[tuple[int, float, str]]
     unsolved: list[tuple[int, float, str]]
+    loads: list[tuple[int, float, str]] = field(default_factory=list)
+    torque_share: dict[str, float] = field(default_factory=dict)
+    anchor_moment: float = 0.0
 
     @property
     def ok(self) -> bool:
-        return not (self.tracking or self.limits or self.collisions or self.unsolved)
+        failed = self.tracking or self.limits or self.collisions or self.unsolved
+        return not (failed or self.loads)
 
     def first_problem(self) -> str:
         """One line naming the first failure, for the command line."""
@@ -38,6 +47,7 @@ class Verdict:
             ("joint-limit violation", self.limits),
             ("unsolved tick", self.unsolved),
             ("tracking error", self.tracking),
+            ("load over its limit", self.loads),
         ):
             if items:
                 tick, t, what = items[0]
@@ -65,4 +75,19 @@ def judge(run: Run, robot: Robot, scenario: Scenario) -> Verdict:
             tracking.append((k, float(t), what))
         if run.status[k] != "solved":
             unsolved.append((k, float(t), run.status[k]))
-    return Verdict(tracking, limits, collisions, unsolved)
+    scene = scenario.scene
+    loads = Loads(robot.placed(scene.base_pose), scene.payload)
+    share, moment = loads.along(run.q[1:], scene.anchor)
+    over = []
+    for k in np.flatnonzero(share.max(axis=1) > 1.0):
+        j = int(np.argmax(share[k]))
+        what = f"{robot.joint_names[j]} at {share[k, j]:.2f} of its effort limit"
+        over.append((int(k), float(run.times[k]), what))
+    if scene.anchor_moment is not None:
+        for k in np.flatnonzero(moment > scene.anchor_moment):
+            what = f"anchor moment {moment[k]:.0f} N m, over {scene.anchor_moment:g}"
+            over.append((int(k), float(run.times[k]), what))
+    over.sort()
+    peak = dict(zip(robot.joint_names, map(float, share.max(axis=0)), strict=True))
+    anchor = float(moment.max()) if len(moment) else 0.0
+    return Verdict(tracking, limits, collisions, unsolved, over, peak, anchor)

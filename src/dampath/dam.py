@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from dampath.errors import ConfigError
+from dampath.scene import polygon_area_centroid
 
 #: Aluminium's density, kg/m^3: the 6061 alloy's 2.7 g/cm^3 (0.0975 lb/in^3), as
 #: material-properties.org, "What is Density of Aluminium Alloys - 6061 Alloy", gives it. That
@@ -126,7 +127,7 @@ def cut_dam(
             name = "centre" if segments == 3 else f"strip_{k}"
             offset = (low + high) / 2
             outline = _strip_outline(r, low, high, max(3, arc_points // 2 - 1))
-        mass = _area(outline) * thickness * density
+        mass = polygon_area_centroid(outline)[0] * thickness * density
         piece = DamSegment(name, outline, thickness, float(offset), float(mass), k == 0)
         pieces.append(piece)
     return pieces
@@ -149,12 +150,6 @@ def _strip_outline(r: float, low: float, high: float, points: int) -> np.ndarray
     right = np.column_stack([x, z - middle])
     left = np.column_stack([-x[::-1], z[::-1] - middle])
     return np.vstack([right, left])
-
-
-def _area(outline: np.ndarray) -> float:
-    """The polygon's area (m^2), by the shoelace formula."""
-    x, z = outline[:, 0], outline[:, 1]
-    return float(abs(np.dot(x, np.roll(z, -1)) - np.dot(z, np.roll(x, -1))) / 2)
 
 
 def manway_fit(segment: DamSegment, manway_diameter: float, clearance: float) -> str | None:

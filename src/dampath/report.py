@@ -45,6 +45,9 @@ def figures(run: Run, verdict: Verdict, rate_hz: float) -> dict:
         "joint_limit_violations": len(verdict.limits),
         "collisions": len(verdict.collisions),
         "unsolved_ticks": len(verdict.unsolved),
+        "loads_over_limits": len(verdict.loads),
+        "max_torque_share": verdict.torque_share,
+        "max_anchor_moment_N_m": verdict.anchor_moment,
         "working_set_transitions": transitions(run.active),
         "working_set_transitions_by_name": transitions(run.active_names),
         "tick_time_us": {

@@ -61,6 +61,14 @@ class Payload:
     size: np.ndarray
     placement: np.ndarray
     outline: np.ndarray | None = None
+    mass: float = 0.0  # kg (0: not given)
+
+    def centre_of_mass(self) -> np.ndarray:
+        """Its centre of mass (3,) in its own frame (m), of a uniform box or plate."""
+        if self.outline is None:
+            return np.zeros(3)
+        _, (x, z) = polygon_area_centroid(self.outline)
+        return np.array([x, 0.0, z])
 
     def narrowest_section_diagonal(self) -> float:
         """Diagonal (m) of its bounding box's smallest cross-section: the shape it must pass
@@ -86,6 +94,17 @@ class Payload:
             pose[:3, :3] @ solid.centre + pose[:3, 3],
             solid.radius,
         )
+
+
+def polygon_area_centroid(outline: np.ndarray) -> tuple[float, np.ndarray]:
+    """A simple polygon's area (m^2) and centroid (2,) from its corners (k, 2), in order
+    (either winding), by the shoelace formula."""
+    x, y = outline[:, 0], outline[:, 1]
+    xn, yn = np.roll(x, -1), np.roll(y, -1)
+    cross = x * yn - xn * y
+    area = cross.sum() / 2
+    centroid = np.array([((x + xn) * cross).sum(), ((y + yn) * cross).sum()]) / (6 * area)
+    return float(abs(area)), centroid
 
 
 def check_solid(solid: Solid, where: str) -> None:
@@ -145,7 +164,7 @@ class PayloadConfig(Model):
     before ``rpy``, or a plate: ``outline`` (3 to 64 corners (x, z), m, |c| <= 10, of a
     convex polygon, in order) and ``thickness`` (m, in (0, 10]) along y. Its frame (the
     box's centre) at ``xyz`` (m, |x| <= 1000) in the tool frame, turned by ``rpy`` (rad,
-    |a| <= 10)."""
+    |a| <= 10). Its ``mass`` (kg, in (0, 1000]), uniform, for the loads (none: 0 kg)."""
 
     name: Annotated[str, pydantic.Field(min_length=1, max_length=64)] = "payload"
     size: tuple[PayloadLength, PayloadLength, PayloadLength] | None = None
@@ -159,6 +178,7 @@ class PayloadConfig(Model):
     thickness: PayloadLength | None = None
     xyz: Vector3 = (0.0, 0.0, 0.0)
     rpy: Angles3 = (0.0, 0.0, 0.0)
+    mass: bounded(0.0, 1000.0, open_low=True) | None = None
 
     @pydantic.model_validator(mode="after")
     def _one_shape(self) -> PayloadConfig:
@@ -172,12 +192,13 @@ class PayloadConfig(Model):
 
     def to_payload(self) -> Payload:
         pose = pose_from_xyz_rpy(self.xyz, self.rpy)
+        mass = 0.0 if self.mass is None else float(self.mass)
         if self.outline is None:
-            return Payload(self.name, np.array(self.size), pose)
+            return Payload(self.name, np.array(self.size), pose, mass=mass)
         outline = np.array(self.outline, dtype=float)
         extent = np.ptp(outline, axis=0)
         size = np.array([extent[0], self.thickness, extent[1]])
-        return Payload(self.name, size, pose, outline)
+        return Payload(self.name, size, pose, outline, mass)
 
 
 def convex_polygon(points: np.ndarray) -> bool:
@@ -206,10 +227,14 @@ class BoxConfig(Model):
 class MountConfig(Model):
     """What holds the robot, part ``mount`` of the scene: ``boxes`` in the robot's base
     frame (m, rad), and the ``riders``, robot bodies that run on it (a carriage on its
-    mast) and so are not checked against it; every other body is."""
+    mast) and so are not checked against it; every other body is. ``anchor`` (m, base
+    frame): where it holds on (the moment of the robot's weight is taken about it), with
+    the ``anchor_moment`` it bears (N m, > 0); without them no moment is checked."""
 
     boxes: Annotated[dict[str, BoxConfig], pydantic.Field(min_length=1)]
     riders: tuple[str, ...] = ()
+    anchor: Vector3 | None = None
+    anchor_moment: bounded(0.0, 1e6, open_low=True) | None = None
 
     def part(self, base_pose: np.ndarray) -> Part:
         """The mount as a scene part in the world frame."""
@@ -237,7 +262,8 @@ class Scene:
     """Obstacle ``parts``, named ``frames`` (4x4, world; ``world`` is always one), the robot's
     ``base_pose`` (4x4), an optional ``payload``, an optional ``home`` configuration, and
     ``free_space(point) -> bool``, the builder's test of where the tool may go (default:
-    anywhere). ``builder`` is the validated builder configuration the scene came from."""
+    anywhere). ``builder`` is the validated builder configuration the scene came from;
+    ``anchor`` (3,) and ``anchor_moment`` the mount's (:class:`MountConfig`), if given."""
 
     parts: tuple[Part, ...]
     base_pose: np.ndarray = field(default_factory=lambda: np.eye(4))
@@ -246,6 +272,8 @@ class Scene:
     home_q: np.ndarray | None = None
     free_space: Callable[[np.ndarray], bool] | None = None
     builder: Any = None
+    anchor: np.ndarray | None = None  # m, world: where the mount holds on
+    anchor_moment: float | None = None  # N m, what it bears
 
     def __post_init__(self) -> None:
         names = [part.name for part in self.parts]

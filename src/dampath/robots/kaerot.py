@@ -68,6 +68,13 @@ class KaerotOptions:
     - ``link_radius`` (m): radius of the capsule around each link, an estimate.
     - ``joint_speed`` (rad/s, joints 1..7) and ``platform_speed`` (m/s): the velocity
       limits, estimates (``docs/robot.md``, "Velocity limits").
+    - ``link_mass`` (kg): each link's mass, uniform along its capsule's axis; ESTIMATES
+      (``docs/robot.md``, "Loads").
+    - ``joint_effort`` (N m, joints 1..7) and ``platform_effort`` (N): what each drive holds,
+      Pinocchio's effort limits; ESTIMATES: the largest static torque over 20,000 random
+      configurations holding the 26 kg centre segment, times 1.25, rounded up to 10
+      (joint 1's axis is vertical: gravity puts no torque on it; 150 N m for its
+      accelerations) (``docs/robot.md``, "Loads").
     """
 
     platform_axis: tuple[float, float, float] = (0.0, 0.0, 1.0)
@@ -89,6 +96,20 @@ class KaerotOptions:
     )
     joint_speed: tuple[float, ...] = (1.5, 1.5, 1.5, 1.5, 2.0, 2.0, 2.0)
     platform_speed: float = 0.5
+    link_mass: dict[str, float] = field(
+        default_factory=lambda: {
+            "carriage": 20.0,
+            "link1": 8.0,
+            "link2": 10.0,
+            "link3": 8.0,
+            "link4": 5.0,
+            "link5": 4.0,
+            "link6": 3.0,
+            "link7": 5.0,
+        }
+    )
+    joint_effort: tuple[float, ...] = (150.0, 1010.0, 550.0, 280.0, 210.0, 130.0, 80.0)
+    platform_effort: float = 1100.0
 
     def __post_init__(self) -> None:
         for name in ("mount_xyz", "mount_rpy", "tool_xyz", "tool_rpy"):
@@ -103,12 +124,28 @@ class KaerotOptions:
                 raise RobotModelError(f"link_radius: unknown link {link!r}, expected {LINK_NAMES}")
             if not 0.0 < radius < 1.0:
                 raise RobotModelError(f"link_radius.{link} must be in (0, 1) m, got {radius}")
+        for link, mass in self.link_mass.items():
+            if link not in LINK_NAMES or not 0.0 <= mass < 1000.0:
+                raise RobotModelError(
+                    f"link_mass.{link}: a link of {LINK_NAMES} and a mass in [0, 1000) kg, "
+                    f"got {mass}"
+                )
+        efforts = self.effort_limits()
+        if efforts.shape != (8,) or not np.all(np.isfinite(efforts) & (efforts > 0.0)):
+            raise RobotModelError(
+                f"joint_effort (7 values, N m) and platform_effort (N) must be finite and > 0, "
+                f"got {self.joint_effort} and {self.platform_effort}"
+            )
         speeds = np.asarray((self.platform_speed, *self.joint_speed), dtype=float)
         if speeds.shape != (8,) or not np.all(np.isfinite(speeds) & (speeds > 0.0)):
             raise RobotModelError(
                 f"joint_speed (7 values, rad/s) and platform_speed (m/s) must be finite and "
                 f"> 0, got {self.joint_speed} and {self.platform_speed}"
             )
+
+    def effort_limits(self) -> np.ndarray:
+        """The effort limits in configuration order ``[q8, q1..q7]`` (N, N m)."""
+        return np.array((self.platform_effort, *self.joint_effort), dtype=float)
 
     def velocity_limits(self) -> np.ndarray:
         """The velocity limits in configuration order ``[q8, q1..q7]`` (m/s, rad/s)."""
@@ -166,7 +203,7 @@ def build_model(options: KaerotOptions) -> pin.Model:
     model = pin.Model()
     model.name = "kaerot"
     lower, upper = limits_si()
-    speed = options.velocity_limits()
+    speed, effort = options.velocity_limits(), options.effort_limits()
     platform = pin.JointModelPrismaticUnaligned(options.unit_platform_axis())
     joint_models = [platform] + [pin.JointModelRZ() for _ in range(7)]
     mount = pin.SE3(pin.rpy.rpyToMatrix(*options.mount_rpy), np.array(options.mount_xyz))
@@ -181,7 +218,7 @@ def build_model(options: KaerotOptions) -> pin.Model:
             joint_model,
             placement,
             JOINT_NAMES[k],
-            np.array([1e3]),  # effort limit: unused by kinematics
+            np.array([effort[k]]),  # N or N m: what the drive holds (the loads' check)
             np.array([speed[k]]),  # velocity limit, m/s or rad/s
             np.array([lower[k]]),
             np.array([upper[k]]),
@@ -191,7 +228,21 @@ def build_model(options: KaerotOptions) -> pin.Model:
     tool = pin.SE3(pin.rpy.rpyToMatrix(*options.tool_rpy), np.array(options.tool_xyz))
     flange = model.getFrameId("link7")
     model.addFrame(pin.Frame("tool", parent, flange, tool, pin.FrameType.OP_FRAME))
+    for k, (link, (p0, p1)) in enumerate(link_segments(model, options).items()):
+        inertia = rod_inertia(options.link_mass.get(link, 0.0), p0, p1)
+        model.appendBodyToJoint(k + 1, inertia, pin.SE3.Identity())
     return model
+
+
+def rod_inertia(mass: float, p0: np.ndarray, p1: np.ndarray) -> pin.Inertia:
+    """A uniform thin rod of ``mass`` (kg) from ``p0`` to ``p1`` (m, joint frame)."""
+    axis = p1 - p0
+    length = float(np.linalg.norm(axis))
+    rotation = np.eye(3)
+    if length > 1e-9:
+        rotation = pin.Quaternion.FromTwoVectors(np.array([0.0, 0.0, 1.0]), axis).matrix()
+    local = np.diag([mass * length**2 / 12, mass * length**2 / 12, 0.0])
+    return pin.Inertia(mass, 0.5 * (p0 + p1), rotation @ local @ rotation.T)
 
 
 def link_segments(model: pin.Model, options: KaerotOptions) -> dict[str, tuple[np.ndarray, ...]]:

@@ -31,7 +31,15 @@ import pydantic
 
 from dampath.config import Model, as_path, read_yaml, validate
 from dampath.errors import ConfigError
-from dampath.scene import Part, Payload, PayloadConfig, PlacementConfig, Scene, pose_from_xyz_rpy
+from dampath.scene import (
+    MountConfig,
+    Part,
+    Payload,
+    PayloadConfig,
+    PlacementConfig,
+    Scene,
+    pose_from_xyz_rpy,
+)
 from dampath.scenes.boxes import Boxes
 from dampath.scenes.channel_head import ChannelHead
 
@@ -112,7 +120,16 @@ def load_scene(path: str | Path) -> Scene:
         home_q=None if placement.home is None else np.array(placement.home),
         free_space=builder.inside,
         builder=builder,
+        **_anchor(placement.mount, base_pose),
     )
+
+
+def _anchor(mount: MountConfig | None, base_pose: np.ndarray) -> dict:
+    """The scene's ``anchor`` (world) and ``anchor_moment`` from the mount's, if given."""
+    if mount is None or mount.anchor is None:
+        return {}
+    point = base_pose[:3, :3] @ np.array(mount.anchor) + base_pose[:3, 3]
+    return {"anchor": point, "anchor_moment": mount.anchor_moment}
 
 
 __all__ = [
