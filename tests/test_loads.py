@@ -16,6 +16,7 @@ from conftest import CONFIGS
 from dampath.checks import judge
 from dampath.job import Job, run_job
 from dampath.loads import GRAVITY, Loads
+from dampath.report import summarize_job
 from dampath.robots import KaerotOptions
 from dampath.scene import PayloadConfig, polygon_area_centroid
 
@@ -94,12 +95,17 @@ def test_every_run_checks_its_loads_and_names_the_joint_over_its_limit(tmp_path)
     from test_job import short_job
 
     job = Job.from_yaml(short_job(tmp_path, 2.0))
-    _, stages = run_job(job, ["qp"])
+    start, stages = run_job(job, ["qp"])
     stage = stages[0]
     (run,), (verdict,) = stage.runs, stage.verdicts
     assert verdict.ok and not verdict.loads
     assert 0.0 < max(verdict.torque_share.values()) < 1.0
     assert 0.0 < verdict.anchor_moment < stage.scenario.scene.anchor_moment
+    summary = summarize_job(job, start, stages)  # the job's worst: over its stages
+    peaks = [s.verdicts[0] for s in stages]
+    assert summary["loads_over_limits"] == 0
+    assert summary["max_anchor_moment_N_m"] == max(v.anchor_moment for v in peaks)
+    assert summary["max_torque_share"]["platform"] == max(v.torque_share["platform"] for v in peaks)
     efforts = (150.0, 50.0, 550.0, 280.0, 210.0, 130.0, 80.0)
     weak = dampath.kaerot(KaerotOptions(joint_effort=efforts))
     failed = judge(run, weak, stage.scenario)

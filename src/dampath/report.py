@@ -91,7 +91,12 @@ def summarize(
 
 def worst_of(figures: list[dict]) -> dict:
     """The worst of several runs' figures: the largest errors, the smallest clearance, the
-    sums of violations, collisions and unsolved ticks; ok when all are."""
+    sums of violations, collisions, unsolved ticks and loads over their limits, the largest
+    torque shares (by joint) and anchor moment; ok when all are."""
+    shares: dict[str, float] = {}
+    for m in figures:
+        for name, share in m["max_torque_share"].items():
+            shares[name] = max(shares.get(name, 0.0), share)
     return {
         "max_position_error_m": max(m["max_position_error_m"] for m in figures),
         "max_orientation_error_rad": max(m["max_orientation_error_rad"] for m in figures),
@@ -99,6 +104,9 @@ def worst_of(figures: list[dict]) -> dict:
         "joint_limit_violations": sum(m["joint_limit_violations"] for m in figures),
         "collisions": sum(m["collisions"] for m in figures),
         "unsolved_ticks": sum(m["unsolved_ticks"] for m in figures),
+        "loads_over_limits": sum(m["loads_over_limits"] for m in figures),
+        "max_torque_share": shares,
+        "max_anchor_moment_N_m": max(m["max_anchor_moment_N_m"] for m in figures),
         "overruns": sum(m["overruns"] for m in figures),
         "ok": all(m["ok"] for m in figures),
     }
