@@ -5,6 +5,7 @@ tests/test_planner.py)."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import shutil
@@ -557,3 +558,21 @@ def test_a_damaged_job_folder_is_one_clean_error_per_case(job_folder, tmp_path, 
     with pytest.raises(ScenarioError, match=message) as error:
         load_job_recording(copy, 10.0)
     assert "\n" not in str(error.value) and str(copy) in str(error.value)
+
+
+@pytest.mark.slow  # a short job at 200 Hz: about 4 s
+def test_ticks_nearer_than_d_s_are_counted_not_failed(tmp_path):
+    """The pull-out holds d_s (20 mm) on every tick; judged against a d_s of 0.5 m, its
+    ticks are reported below it, and the run is still ok (a plan requires none)."""
+    from dampath.checks import judge
+
+    job = Job.from_yaml(short_job(tmp_path, 2.0))
+    _, stages = run_job(job, ["qp"])
+    stage = stages[0]
+    (run,), (verdict,) = stage.runs, stage.verdicts
+    assert verdict.ok and verdict.below_safety == []
+    assert run.clearance.min() >= 0.02 - 1e-6
+    distances = stage.scenario.ik_config.distances.model_copy(update={"safety_distance": 0.5})
+    ik = stage.scenario.ik_config.model_copy(update={"distances": distances})
+    strict = judge(run, job.robot, dataclasses.replace(stage.scenario, ik_config=ik))
+    assert strict.ok and len(strict.below_safety) == int(np.sum(run.clearance < 0.5 - 1e-6)) > 0

@@ -19,19 +19,25 @@ from dampath.simulate import Run
 #: A joint counts as past its limit beyond this (rad or m): the solvers' own precision, or
 #: one tick of a backend's row tolerance (``qp.ROW_TOLERANCE``) when that is larger.
 LIMIT_TOLERANCE = 1e-9
+#: A tick counts as nearer than d_s by more than this (m): the dampers hold d_s to the
+#: solvers' precision, so a tick below it by more is a margin lost, not rounding.
+SAFETY_TOLERANCE = 1e-6
 
 
 @dataclass(frozen=True)
 class Verdict:
     """What went wrong in a run, if anything: each list holds (tick, time s, what). The
     loads' peaks over the run: ``torque_share`` by joint, the largest |tau_j| / its limit,
-    ``anchor_moment`` (N m) the largest |M| about the anchor (0 without one)."""
+    ``anchor_moment`` (N m) the largest |M| about the anchor (0 without one). The ticks
+    nearer than the run's d_s (``below_safety``, by more than ``SAFETY_TOLERANCE``) are
+    reported, not failures: a plan requires none, a run may recover into its margin."""
 
     tracking: list[tuple[int, float, str]]
     limits: list[tuple[int, float, str]]
     collisions: list[tuple[int, float, str]]
     unsolved: list[tuple[int, float, str]]
     loads: list[tuple[int, float, str]] = field(default_factory=list)
+    below_safety: list[tuple[int, float, str]] = field(default_factory=list)
     torque_share: dict[str, float] = field(default_factory=dict)
     anchor_moment: float = 0.0
 
@@ -61,7 +67,8 @@ def judge(run: Run, robot: Robot, scenario: Scenario) -> Verdict:
     tol = scenario.config.tolerances
     margin = max(LIMIT_TOLERANCE, ROW_TOLERANCE.get(run.backend, 0.0) * scenario.dt)
     lo, hi = robot.limits.lower - margin, robot.limits.upper + margin
-    tracking, limits, collisions, unsolved = [], [], [], []
+    tracking, limits, collisions, unsolved, below = [], [], [], [], []
+    floor = scenario.ik_config.distances.safety_distance - SAFETY_TOLERANCE
     for k, t in enumerate(run.times):
         q = run.q[k + 1]
         outside = np.flatnonzero((q < lo) | (q > hi))
@@ -70,6 +77,8 @@ def judge(run: Run, robot: Robot, scenario: Scenario) -> Verdict:
             limits.append((k, float(t), f"{names} past its limit"))
         if run.clearance[k] < 0.0:
             collisions.append((k, float(t), f"penetration {-run.clearance[k]:.4f} m"))
+        elif run.clearance[k] < floor:
+            below.append((k, float(t), f"clearance {run.clearance[k]:.4f} m"))
         if run.position_error[k] > tol.position or run.orientation_error[k] > tol.orientation:
             what = f"{run.position_error[k]:.2e} m, {run.orientation_error[k]:.2e} rad"
             tracking.append((k, float(t), what))
@@ -90,4 +99,4 @@ def judge(run: Run, robot: Robot, scenario: Scenario) -> Verdict:
     over.sort()
     peak = dict(zip(robot.joint_names, map(float, share.max(axis=0)), strict=True))
     anchor = float(moment.max()) if len(moment) else 0.0
-    return Verdict(tracking, limits, collisions, unsolved, over, peak, anchor)
+    return Verdict(tracking, limits, collisions, unsolved, over, below, peak, anchor)
