@@ -58,6 +58,11 @@ JOINT_NAMES = ("platform",) + tuple(f"joint{i}" for i in range(1, 8))
 JOINT_NUMBERS = (8, 1, 2, 3, 4, 5, 6, 7)
 
 
+def per_link(*values: float) -> dict[str, float]:
+    """One value per link, in chain order (``LINK_NAMES``: the carriage, then links 1..7)."""
+    return dict(zip(LINK_NAMES, values, strict=True))
+
+
 @dataclass(frozen=True)
 class KaerotOptions:
     """The parts of the KAEROT that the paper does not give (SI units).
@@ -83,30 +88,12 @@ class KaerotOptions:
     tool_xyz: tuple[float, float, float] = (0.0, 0.0, 0.25)
     tool_rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)
     link_radius: dict[str, float] = field(
-        default_factory=lambda: {
-            "carriage": 0.10,
-            "link1": 0.08,
-            "link2": 0.07,
-            "link3": 0.06,
-            "link4": 0.05,
-            "link5": 0.05,
-            "link6": 0.05,
-            "link7": 0.04,
-        }
+        default_factory=lambda: per_link(0.10, 0.08, 0.07, 0.06, 0.05, 0.05, 0.05, 0.04)
     )
     joint_speed: tuple[float, ...] = (1.5, 1.5, 1.5, 1.5, 2.0, 2.0, 2.0)
     platform_speed: float = 0.5
     link_mass: dict[str, float] = field(
-        default_factory=lambda: {
-            "carriage": 20.0,
-            "link1": 8.0,
-            "link2": 10.0,
-            "link3": 8.0,
-            "link4": 5.0,
-            "link5": 4.0,
-            "link6": 3.0,
-            "link7": 5.0,
-        }
+        default_factory=lambda: per_link(20.0, 8.0, 10.0, 8.0, 5.0, 4.0, 3.0, 5.0)
     )
     joint_effort: tuple[float, ...] = (150.0, 1010.0, 550.0, 280.0, 210.0, 130.0, 80.0)
     platform_effort: float = 1100.0
