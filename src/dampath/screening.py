@@ -1,17 +1,17 @@
 """Kinematic screening: the configurations that put the tool on a pose, from many seeds, and
 their clearance in the plant; what a planner tries before it runs a stage tick by tick.
 
-Each seed converges by the tick itself (a QP solver of ``methods.make``, its joint limits
-and the held payload's rows kept, the plant's parts left out, so that a seed inside an
-obstacle still moves): the target steps from the tool towards the pose by at most
-``reach`` (m) and ``turn`` (rad) a step (the task refuses a target far from the tool), the
-tick's answer integrated over ``dt`` (s). A seed has converged when the tool is within
-``tolerance`` (m, rad) of the pose; a tick whose task is relaxed still moves towards it (a
-step beyond the velocity limits, a joint at its limit), one the method gives up on ends
-the seed. Configurations less than ``distinct`` (rad or m, on
-every joint) from one already found are the same solution. Each is then measured in the
-whole scene: its clearance (m, the smallest signed distance of any monitored pair) and that
-pair's name.
+Each seed converges by the tick itself (the QP method, its joint limits and the held
+payload's rows kept, the plant's parts left out, so that a seed inside an obstacle still
+moves): the target steps from the tool towards the pose by at most ``reach`` (m) and
+``turn`` (rad) a step (the task refuses a target far from the tool), the tick's answer
+integrated over ``dt`` (s). A seed has converged when the tool is within ``tolerance`` (m,
+rad) of the pose; a tick whose task is relaxed still moves towards it (a step beyond the
+velocity limits, a joint at its limit), one the method gives up on ends the seed.
+Configurations less than ``distinct`` (rad or m, on every joint) from one already found
+are the same solution. Each is then measured in the whole scene: its clearance (m, the
+smallest signed distance of any monitored pair; beyond the detection distance, a lower
+bound) and that pair's name.
 """
 
 from __future__ import annotations
@@ -88,7 +88,7 @@ def converge(
     tolerance: tuple[float, float],
 ) -> np.ndarray | None:
     """``q`` moved by ``solver``'s ticks until the tool is on ``pose``, or None when it is
-    not within ``steps`` (a tick that is not solved ends it)."""
+    not within ``steps`` (a tick the method gives up on ends it)."""
     still = np.zeros(6)
     for _ in range(steps):
         here = solver.fk(q)
