@@ -89,7 +89,7 @@ def test_an_ompl_transfer_keeps_d_s_along_every_edge_by_python_fcl():
         )
 
     start, goal = np.array(PRE_SEAT), np.array(TAKE_SIDE_2)
-    path = planner().plan(start, goal, seed=4)
+    path = planner().plan(start, goal, seed=5)
     assert len(path) >= 3 and np.array_equal(path[0], start) and np.array_equal(path[-1], goal)
     exact = exact_engine(job.placed, scene)
     check = FclDistances(exact)
@@ -104,5 +104,5 @@ def test_an_ompl_transfer_keeps_d_s_along_every_edge_by_python_fcl():
                 assert not overlap.any()
                 least = min(least, float(distance.min()))
     assert least > 0.02
-    again = planner().plan(start, goal, seed=4)
+    again = planner().plan(start, goal, seed=5)
     assert all(np.array_equal(x, y) for x, y in zip(path, again, strict=True))

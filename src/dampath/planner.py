@@ -63,7 +63,7 @@ class Planner:
         least: float,
         *,
         step: float = 0.01,
-        checks: int = 200_000,
+        checks: int = 500_000,
         seconds: float = 600.0,
     ) -> None:
         self.clearance = clearance
