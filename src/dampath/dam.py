@@ -111,8 +111,8 @@ def cut_dam(
     shares = []  # (below, above): what each chord's two pieces give up to its joint (m)
     for k in range(segments - 1):
         below_is_d, above_is_d = k == 0, k + 1 == segments - 1
-        below = joint_gap / 2  # a D and a strip: the strip gives the whole joint
-        if below_is_d != above_is_d:
+        below = joint_gap / 2  # two of a kind: half each
+        if below_is_d != above_is_d:  # a D and a strip: the strip gives the whole joint
             below = 0.0 if below_is_d else joint_gap
         shares.append((below, joint_gap - below))
     pieces = []
