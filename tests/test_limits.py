@@ -271,3 +271,43 @@ def test_distance_row_names_follow_the_pair_and_the_rank():
         "link5/manway~2",
         "link3/bowl~3",
     ]
+
+
+def test_a_joint_limit_margin_moves_the_rows_inside_and_brings_a_joint_back_out(kaerot):
+    """With margin_rad 2 deg and margin_m 5 mm, every upper row of eq. (16) stands that far
+    inside Table 2's limits (its value R = q - (hi - margin)); joint 4, 1 deg under its
+    limit and so inside the margin, is moved back out at the recovery speed, its row
+    active; without the margin its row is not active (the objective alone moves it). A margin that
+    leaves a joint no range is refused, naming the field and the joint."""
+    margin, dt = np.radians(2.0), 2e-3
+
+    def with_margin(rad: float, m: float) -> IKConfig:
+        joints = IKConfig().joint_limits.model_copy(update={"margin_rad": rad, "margin_m": m})
+        return IKConfig().model_copy(update={"joint_limits": joints})
+
+    q = kaerot.neutral().copy()
+    k = kaerot.joint_index(4)
+    q[k] = np.radians(90.0 - 1.0)
+    moved = {}
+    for rad, m in ((margin, 0.005), (0.0, 0.0)):
+        ik = VelocityIK(kaerot, config=with_margin(rad, m))
+        still = ik.fk(q)
+        rows = ik.build(q, np.zeros(6), dt, still).rows
+        for i, (_, hi) in TABLE_2.items():
+            j = kaerot.joint_index(i)
+            limit = hi * 1e-3 - m if i == 8 else np.radians(hi) - rad
+            assert rows.value[rows.index(f"{kaerot.joint_names[j]}/max")] == pytest.approx(
+                q[j] - limit, abs=1e-12
+            )
+        result = ik.step(q, np.zeros(6), dt, still)
+        moved[rad] = result.qdot[k], result.status, "joint4/max" in result.active_names
+    assert moved[0.0][1] is StepStatus.SOLVED and not moved[0.0][2]  # the row not active
+    # back out at the recovery speed (0.5 of 1.5 rad/s), the task relaxed where the other
+    # joints cannot hold the tool that fast; not "recovering": the hard limit is not passed
+    assert moved[margin][0] == pytest.approx(-0.75, abs=1e-6) and moved[margin][2]
+    assert moved[margin][1] in (StepStatus.SOLVED, StepStatus.TASK_RELAXED)
+    from conftest import probe_robot
+
+    probe = probe_robot(np.zeros(3), 0.01)  # a prismatic joint of +-1 mm
+    with pytest.raises(dampath.ConfigError, match=r"field 'joint_limits.margin_m' 0.001: .*probe"):
+        VelocityIK(probe, config=with_margin(0.0, 0.001))

@@ -224,9 +224,18 @@ class JointLimitConfig(Model):
     of the limit it is past asks for a return at ``recovery_speed`` times the joint's
     velocity limit (in (0, 1]), and the status says ``recovering``. Farther out, the tick
     is refused (InputError naming the joint): the robot is not where its limits say it can
-    be."""
+    be.
+
+    ``margin_rad`` (revolute, in [0, 0.2] rad) and ``margin_m`` (prismatic, in [0, 0.05] m)
+    keep every joint that far inside its limits: the rows of eq. (16) stand at the limits
+    less the margin, and a joint inside the margin is brought back out of it as from past a
+    limit (at ``recovery_speed`` times its velocity limit at most, the task relaxed if it
+    must), its status not ``recovering``: the hard limits stay what the checks, the
+    recovery band and that status are measured from."""
 
     gain: Gain = 0.5
+    margin_rad: bounded(0.0, 0.2) = 0.0
+    margin_m: bounded(0.0, 0.05) = 0.0
     velocity: tuple[bounded(0.0, 100.0, open_low=True), ...] | None = None
     recovery_band_rad: bounded(0.0, 0.5) = 0.05
     recovery_band_m: bounded(0.0, 0.1) = 0.01

@@ -134,7 +134,8 @@ class JointLimits:
     ``recovery_speed`` v), v its velocity limit (``velocity`` (n,), default the robot's):
     the row's h is max(-gamma R_i / dt, -``recovery_speed`` v), never below the floor, since
     gamma R_i / dt alone could ask for more than v (the recovery of ``docs/qp.md``). It may
-    move back faster, up to v (the velocity rows)."""
+    move back faster, up to v (the velocity rows). With a ``margin`` (n,) (rad or m, >= 0,
+    configuration order) the rows stand that far inside the limits."""
 
     def __init__(
         self,
@@ -142,12 +143,15 @@ class JointLimits:
         gain: float,
         velocity: np.ndarray | None = None,
         recovery_speed: float = 0.5,
+        margin: np.ndarray | None = None,
     ) -> None:
         order = _number_order(robot)
         n = robot.n
         self.index = np.repeat(order, 2)  # configuration index of each row, in id order
         self.sign = np.tile([-1.0, 1.0], n)  # R = lo - q (grad -1), R = q - hi (grad +1)
-        self.bound = np.ravel(np.column_stack([robot.limits.lower, robot.limits.upper])[order])
+        inside = np.zeros(n) if margin is None else np.asarray(margin, dtype=float)
+        lower, upper = robot.limits.lower + inside, robot.limits.upper - inside
+        self.bound = np.ravel(np.column_stack([lower, upper])[order])
         speed = robot.velocity_limits if velocity is None else np.asarray(velocity, dtype=float)
         self.floor = -recovery_speed * speed[self.index]  # the fastest return asked (h >= it)
         self._none = np.full(2 * n, -np.inf)

@@ -221,7 +221,17 @@ class IKSolver(abc.ABC):
     def _limits(self, user: list[Limit]) -> list[Limit]:
         """Joint limits, velocity limits, the user's, distance rows; names unique."""
         cfg = self.config.joint_limits
-        joints = JointLimits(self.robot, cfg.gain, self.velocity, cfg.recovery_speed)
+        margin = np.where(self.robot.is_prismatic, cfg.margin_m, cfg.margin_rad)
+        narrow = np.flatnonzero(self.robot.limits.upper - self.robot.limits.lower <= 2 * margin)
+        if narrow.size:
+            k = int(narrow[0])
+            field = "margin_m" if self.robot.is_prismatic[k] else "margin_rad"
+            raise ConfigError(
+                f"field 'joint_limits.{field}' {margin[k]:g}: twice it leaves "
+                f"{self.robot.joint_names[k]} no range inside its limits "
+                f"[{self.robot.limits.lower[k]:g}, {self.robot.limits.upper[k]:g}]"
+            )
+        joints = JointLimits(self.robot, cfg.gain, self.velocity, cfg.recovery_speed, margin)
         limits: list[Limit] = [joints, VelocityLimits(self.robot, self.velocity)]
         for k, limit in enumerate(user):
             if not isinstance(limit, Limit):
