@@ -100,7 +100,8 @@ class TransferConfig(Model):
     term of ``weight`` (units of H per rad^2, in (0, 1000]); free configurations keep d_s +
     ``margin`` (m, in [0, 0.1]) and stay ``revolute_margin`` (rad, in [0, 0.5]) and
     ``prismatic_margin`` (m, in [0, 0.1]) inside the joint limits where the transfer's ends
-    do (default 0: the shipped jobs' taught ends ride the limits, docs/plants.md); the
+    do (default 0: the shipped jobs' taught ends ride the limits, docs/plants.md), or the
+    IK file's ``joint_limits.margin_rad`` and ``margin_m`` where those are wider; the
     planner's random ``seed``."""
 
     velocity_scale: bounded(0.0, 1.0, open_low=True) = 0.5
@@ -374,8 +375,10 @@ class Job:
         if k not in self._plans:
             stage, transfer = self.config.stages[k], self.config.transfer
             probe = METHODS["qp"](self.robot, scene, ik)
-            margin = np.where(
-                self.robot.is_prismatic, transfer.prismatic_margin, transfer.revolute_margin
+            tick = ik.joint_limits  # the tick's own margin, where wider: a plan stays outside it
+            margin = self.robot.by_kind(
+                max(transfer.revolute_margin, tick.margin_rad),
+                max(transfer.prismatic_margin, tick.margin_m),
             )
             planner = Planner(
                 lambda x: float(probe.distances(x).distance.min()),

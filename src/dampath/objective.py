@@ -64,7 +64,7 @@ def weight_matrix(robot: Robot, config: WeightConfig) -> np.ndarray:
                 f"got {list(config.per_joint)}"
             )
         return np.diag(np.array(config.per_joint, dtype=float))
-    return np.diag(np.where(robot.is_prismatic, config.prismatic, config.revolute))
+    return np.diag(robot.by_kind(config.revolute, config.prismatic))
 
 
 class InverseManipulability:

@@ -142,7 +142,7 @@ class IKSolver(abc.ABC):
         self._user = {id(limit) for limit in limits}
         self._probe: TickState | None = None
         joints = self.config.joint_limits
-        band = np.where(self.robot.is_prismatic, joints.recovery_band_m, joints.recovery_band_rad)
+        band = self.robot.by_kind(joints.recovery_band_rad, joints.recovery_band_m)
         self.band = np.maximum(band, LIMIT_SLACK)  # (n,) rad or m past a limit a tick takes
         lower, upper = self.robot.limits.lower, self.robot.limits.upper
         self._taken = (lower - self.band, upper + self.band)
@@ -221,7 +221,7 @@ class IKSolver(abc.ABC):
     def _limits(self, user: list[Limit]) -> list[Limit]:
         """Joint limits, velocity limits, the user's, distance rows; names unique."""
         cfg = self.config.joint_limits
-        margin = np.where(self.robot.is_prismatic, cfg.margin_m, cfg.margin_rad)
+        margin = self.robot.by_kind(cfg.margin_rad, cfg.margin_m)
         narrow = np.flatnonzero(self.robot.limits.upper - self.robot.limits.lower <= 2 * margin)
         if narrow.size:
             k = int(narrow[0])

@@ -270,6 +270,11 @@ class Robot:
         """The middle of the joint ranges."""
         return 0.5 * (self.limits.lower + self.limits.upper)
 
+    def by_kind(self, revolute: float, prismatic: float) -> np.ndarray:
+        """A value per joint (n,): ``revolute`` (rad, or its unit) for each revolute joint,
+        ``prismatic`` (m) for each prismatic one."""
+        return np.where(self.is_prismatic, prismatic, revolute)
+
 
 #: The largest URDF file read (bytes).
 MAX_URDF_BYTES = 20_000_000
