@@ -79,39 +79,33 @@ class MotionLimits:
 
 class Edge:
     """One straight edge a -> b (n,), rest to rest, time-optimal under ``limits`` (Ruckig,
-    the `plan` extra), stretched to ``duration`` (s) when that is longer.
+    the `plan` extra); with a tick ``dt`` (s), stretched to the next whole number of ticks
+    (at least one).
 
     The edge's parameter s in [0, 1] follows a 1-dof jerk-limited profile whose limits are
     the tightest of the joints' scaled by their share of the edge, v_s = min_j v_j / |b_j -
     a_j| (and a_s, j_s alike): each joint's q_j(t) = a_j + s(t) (b_j - a_j) keeps its own
     limits, and the configuration never leaves the segment the planner checked."""
 
-    def __init__(self, a: np.ndarray, b: np.ndarray, limits: MotionLimits, duration: float = 0.0):
-        try:
-            from ruckig import InputParameter, Result, Ruckig, Trajectory
-        except ImportError as exc:  # pragma: no cover - the extra is installed by make
-            raise ScenarioError(
-                f"a transfer's time law needs Ruckig: pip install 'dampath[plan]' ({exc})"
-            ) from None
-
+    def __init__(
+        self, a: np.ndarray, b: np.ndarray, limits: MotionLimits, dt: float | None = None
+    ) -> None:
         self.a, self.step = a, b - a
         moved = np.abs(self.step) > 0.0
         self.trajectory = None
-        self.duration = duration
-        if not moved.any():
-            return
-        share = np.abs(self.step[moved])
-        bound = [float(np.min(getattr(limits, k)[moved] / share)) for k in _KINDS]
-        motion = InputParameter(1)
-        motion.current_position, motion.target_position = [0.0], [1.0]
-        motion.max_velocity, motion.max_acceleration, motion.max_jerk = ([x] for x in bound)
-        if duration > 0.0:
-            motion.minimum_duration = duration
-        self.trajectory = Trajectory(1)
-        result = Ruckig(1).calculate(motion, self.trajectory)
-        if result not in (Result.Working, Result.Finished):  # pragma: no cover - ruckig's
-            raise ValueError(f"no time law for the edge ({result}) under {bound}")
-        self.duration = float(self.trajectory.duration)
+        self.duration = 0.0
+        if moved.any():
+            share = np.abs(self.step[moved])
+            bound = [float(np.min(getattr(limits, k)[moved] / share)) for k in _KINDS]
+            self.trajectory = _profile(bound, 0.0)
+            self.duration = float(self.trajectory.duration)
+        if dt is not None:
+            ticks = max(1, math.ceil(self.duration / dt - 1e-9))
+            if self.trajectory is not None:
+                self.trajectory = _profile(bound, ticks * dt)
+                self.duration = float(self.trajectory.duration)
+            else:
+                self.duration = ticks * dt
 
     def at(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """q (n,) and dq/dt (n,) at ``t`` (s, clamped to the edge)."""
@@ -122,6 +116,27 @@ class Edge:
 
 
 _KINDS = ("velocity", "acceleration", "jerk")
+
+
+def _profile(bound: list[float], duration: float):
+    """Ruckig's rest-to-rest profile of s from 0 to 1 under ``bound`` (velocity,
+    acceleration, jerk of s), at least ``duration`` (s) long."""
+    try:
+        from ruckig import InputParameter, Result, Ruckig, Trajectory
+    except ImportError as exc:  # pragma: no cover - the extra is installed by make
+        raise ScenarioError(
+            f"a transfer's time law needs Ruckig: pip install 'dampath[plan]' ({exc})"
+        ) from None
+    motion = InputParameter(1)
+    motion.current_position, motion.target_position = [0.0], [1.0]
+    motion.max_velocity, motion.max_acceleration, motion.max_jerk = ([x] for x in bound)
+    if duration > 0.0:
+        motion.minimum_duration = duration
+    trajectory = Trajectory(1)
+    result = Ruckig(1).calculate(motion, trajectory)
+    if result not in (Result.Working, Result.Finished):  # pragma: no cover - ruckig's
+        raise ValueError(f"no time law for the edge ({result}) under {bound}")
+    return trajectory
 
 
 class JointPath:
@@ -141,11 +156,8 @@ class JointPath:
         dt: float,
     ) -> None:
         self.robot, self.vias, self.posture = robot, np.array(vias), posture
-        self.edges = []
-        for a, b in zip(self.vias[:-1], self.vias[1:], strict=True):
-            fastest = Edge(a, b, limits).duration
-            ticks = max(1, math.ceil(fastest / dt - 1e-9))
-            self.edges.append(Edge(a, b, limits, ticks * dt))
+        pairs = zip(self.vias[:-1], self.vias[1:], strict=True)
+        self.edges = [Edge(a, b, limits, dt) for a, b in pairs]
         self.times = np.concatenate([[0.0], np.cumsum([e.duration for e in self.edges])])
         self.duration = float(self.times[-1])
         self.poses = [robot.fk(vias[0]), robot.fk(vias[-1])]
