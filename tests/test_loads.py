@@ -114,3 +114,30 @@ def test_every_run_checks_its_loads_and_names_the_joint_over_its_limit(tmp_path)
     scene = dataclasses.replace(stage.scenario.scene, anchor_moment=100.0)
     failed = judge(run, job.robot, dataclasses.replace(stage.scenario, scene=scene))
     assert not failed.ok and "anchor moment" in failed.first_problem()
+
+
+@pytest.mark.parametrize(
+    ("edit", "message"),
+    [
+        (lambda d: d["robot"]["mount"].pop("anchor"), r"anchor_moment needs mount.anchor"),
+        (lambda d: d["robot"]["mount"].update(anchor_moment=0.0), r"anchor_moment"),
+        (lambda d: d["robot"]["mount"].update(anchor=[0.0, 0.0]), r"anchor"),
+    ],
+)
+def test_a_bad_anchor_is_one_line_naming_the_field(tmp_path, edit, message):
+    """A moment with no point to take it about, a moment of 0 N m, an anchor of two
+    coordinates: each refused when the scene is read, one line naming the field."""
+    data = yaml.safe_load((CONFIGS / "plants" / "westinghouse_51.yaml").read_text())
+    edit(data)
+    path = tmp_path / "plant.yaml"
+    path.write_text(yaml.safe_dump(data))
+    with pytest.raises(dampath.ConfigError, match=message) as error:
+        dampath.load_scene(path)
+    assert "\n" not in str(error.value)
+
+
+@pytest.mark.parametrize("mass", [0.0, -1.0, 2000.0])
+def test_a_payload_mass_outside_its_bounds_is_refused(mass):
+    data = yaml.safe_load((CONFIGS / "dam_centre_b.yaml").read_text()) | {"mass": mass}
+    with pytest.raises(dampath.ConfigError, match="mass"):
+        dampath.config.validate(PayloadConfig, data, "dam_centre_b.yaml")

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from dampath.errors import ConfigError
-from dampath.scene import polygon_area_centroid
+from dampath.scene import polygon_area_centroid, section_diagonal
 
 #: Aluminium's density, kg/m^3: the 6061 alloy's 2.7 g/cm^3 (0.0975 lb/in^3), as
 #: material-properties.org, "What is Density of Aluminium Alloys - 6061 Alloy", gives it. That
@@ -154,10 +154,10 @@ def _strip_outline(r: float, low: float, high: float, points: int) -> np.ndarray
 
 def manway_fit(segment: DamSegment, manway_diameter: float, clearance: float) -> str | None:
     """Why ``segment`` cannot pass a manway of ``manway_diameter`` (m) lengthwise keeping
-    ``clearance`` (m, the carry's d_s) all round, or None when it can: its cross-section's
-    diagonal, sqrt(width^2 + thickness^2), plus twice the clearance must be at most the
-    bore."""
-    diagonal = math.hypot(segment.width, segment.thickness)
+    ``clearance`` (m, the carry's d_s) all round, or None when it can: its narrowest
+    cross-section's diagonal (``scene.section_diagonal``; width by thickness for a dam's
+    plate) plus twice the clearance must be at most the bore."""
+    diagonal = section_diagonal((segment.length, segment.width, segment.thickness))
     if diagonal + 2 * clearance <= manway_diameter:
         return None
     return (

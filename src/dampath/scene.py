@@ -73,8 +73,7 @@ class Payload:
     def narrowest_section_diagonal(self) -> float:
         """Diagonal (m) of its bounding box's smallest cross-section: the shape it must pass
         lengthwise (conservative for a plate)."""
-        small = sorted(self.size.tolist())[:2]
-        return math.hypot(*small)
+        return section_diagonal(self.size)
 
     def solid(self, pose: np.ndarray | None = None) -> Solid:
         """The payload as a convex solid, in its own frame or placed at ``pose`` (4x4)."""
@@ -94,6 +93,12 @@ class Payload:
             pose[:3, :3] @ solid.centre + pose[:3, 3],
             solid.radius,
         )
+
+
+def section_diagonal(size: np.ndarray | tuple[float, ...]) -> float:
+    """The diagonal (m) of the smallest cross-section of a box of ``size`` (3,) (m): the
+    bore it needs to pass lengthwise."""
+    return math.hypot(*sorted(float(x) for x in size)[:2])
 
 
 def polygon_area_centroid(outline: np.ndarray) -> tuple[float, np.ndarray]:
@@ -235,6 +240,12 @@ class MountConfig(Model):
     riders: tuple[str, ...] = ()
     anchor: Vector3 | None = None
     anchor_moment: bounded(0.0, 1e6, open_low=True) | None = None
+
+    @pydantic.model_validator(mode="after")
+    def _moment_about_an_anchor(self) -> MountConfig:
+        if self.anchor_moment is not None and self.anchor is None:
+            raise ValueError("mount.anchor_moment needs mount.anchor: the point it is about")
+        return self
 
     def part(self, base_pose: np.ndarray) -> Part:
         """The mount as a scene part in the world frame."""
