@@ -1,11 +1,12 @@
 """Static loads of a robot holding what it holds: each joint's gravity torque, and the moment
 of the whole weight about the mount's anchor (docs/robot.md, "Loads").
 
-The robot at rest at q: tau(q) = RNEA(q, 0, 0) (Pinocchio), the torques (N m; N for a
-prismatic joint) its drives must hold against gravity ``gravity`` (m/s^2, world), the
-payload's mass appended to the tool's joint at its centre of mass. About the anchor a (m,
-world), the weight of everything below it makes the moment M = (c(q) - a) x (m g) (N m),
-c the centre of mass of the robot and its load, m their mass (Pinocchio's).
+The robot at rest at q: tau(q) = RNEA(q, 0, 0) (Pinocchio's generalized gravity), the
+torques (N m; N for a prismatic joint) its drives must hold against gravity ``gravity``
+(m/s^2, world), the payload's mass appended to the tool's joint at its centre of mass.
+About the anchor a (m, world), the weight of everything below it makes the moment
+M = (c(q) - a) x (m g) (N m), c the centre of mass of the robot and its load, m their
+mass (Pinocchio's).
 """
 
 from __future__ import annotations
@@ -41,8 +42,7 @@ class Loads:
 
     def torques(self, q: np.ndarray) -> np.ndarray:
         """tau (n,) at rest at ``q``: N m for a revolute joint, N for a prismatic one."""
-        zero = np.zeros(self.model.nv)
-        return pin.rnea(self.model, self.data, np.asarray(q, dtype=float), zero, zero).copy()
+        return pin.computeGeneralizedGravity(self.model, self.data, np.asarray(q, float)).copy()
 
     def anchor_moment(self, q: np.ndarray, anchor: np.ndarray) -> np.ndarray:
         """M (3,) (N m, world) of the whole weight about ``anchor`` (m, world) at ``q``."""
