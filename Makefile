@@ -8,7 +8,7 @@ STAMP := $(VENV)/.installed
 
 EXTRAS := native,dev,cli,solvers,quadprog,viewer,service,plan
 
-.PHONY: demo test test-fast lint format bench images clean
+.PHONY: demo test test-fast lint format bench images jobs clean
 
 NATIVE_SOURCES := setup.py src/dampath/kernels/_native.pyx src/dampath/distances/_coal.pyx \
 	src/dampath/distances/_coal_core.hpp
@@ -24,10 +24,14 @@ $(STAMP): pyproject.toml $(NATIVE_SOURCES)
 	  || echo "warning: the C++ narrow phase was not built; distances go through Pinocchio"
 	touch $(STAMP)
 
-demo: $(STAMP)  # the whole job on the Westinghouse preset, then the paper's demonstration
+demo: $(STAMP)  # the paper's demonstration, then the planned job on the Westinghouse preset (make jobs)
 	$(BIN)/dampath simulate configs/nozzle_dam.yaml --method both --animate --out results
-	$(BIN)/dampath job configs/install_dam.yaml --method both --animate --out results/install_dam
-	$(BIN)/dampath job configs/remove_dam.yaml --method both --animate --out results/remove_dam
+	$(BIN)/dampath job configs/jobs/westinghouse_51/install.yaml --method both --animate --out results/install_dam
+	$(BIN)/dampath job configs/jobs/westinghouse_51/remove.yaml --method both --animate --out results/remove_dam
+
+jobs: $(STAMP)  # the shipped jobs, planned and verified from configs/plans/ (docs/plants.md)
+	$(BIN)/dampath plan configs/plans/westinghouse_51.yaml --out configs/jobs/westinghouse_51
+	$(BIN)/dampath plan configs/plans/ce_2700.yaml --out configs/jobs/ce_2700
 
 images: demo  # the README's pictures, from the demo's results
 	mkdir -p docs/images

@@ -18,8 +18,19 @@ from dampath.errors import RobotModelError
 from dampath.scene import Solid, box
 
 
+def convex_solid(shape: coal.Convex) -> Solid:
+    """A coal convex (a held plate, say) as a solid: its points and its triangles."""
+    vertices = np.asarray(shape.points(), dtype=float)
+    triangles = np.array(
+        [[shape.polygons(k)[i] for i in range(3)] for k in range(shape.num_polygons)]
+    )
+    return Solid(vertices, triangles, vertices.mean(axis=0), 0.0)
+
+
 def fcl_shape(shape: coal.CollisionGeometry) -> fcl.CollisionGeometry:
-    """The fcl twin of a coal capsule, sphere or box (same local frame)."""
+    """The fcl twin of a coal capsule, sphere, box or convex (same local frame)."""
+    if isinstance(shape, coal.Convex):
+        return fcl_convex(convex_solid(shape))
     if isinstance(shape, coal.Capsule):
         return fcl.Capsule(shape.radius, 2.0 * shape.halfLength)
     if isinstance(shape, coal.Sphere):
@@ -47,7 +58,11 @@ def fcl_convex(solid: Solid) -> fcl.Convex:
 def core_mesh(shape: coal.CollisionGeometry) -> tuple[fcl.BVHModel, float]:
     """A mesh and a radius whose Minkowski sum is the shape: a capsule is its axis segment
     (a degenerate triangle) plus its radius, a sphere its centre plus its radius, a box its
-    surface plus zero. Distance to the shape = distance to the mesh - radius."""
+    surface plus zero, a convex its surface plus zero. Distance to the shape = distance to
+    the mesh - radius."""
+    if isinstance(shape, coal.Convex):
+        solid = convex_solid(shape)
+        return fcl_mesh(solid.vertices, solid.triangles), 0.0
     if isinstance(shape, coal.Capsule):
         tip = np.array([0.0, 0.0, shape.halfLength])
         return fcl_mesh(np.array([-tip, tip, tip]), np.array([[0, 1, 2]])), shape.radius

@@ -22,6 +22,7 @@ import qpsolvers
 
 import dampath
 from dampath.checks import judge
+from dampath.config import as_path, read_yaml, validate
 from dampath.distances import DistanceEngine
 from dampath.distances.engine import check_robot_in
 from dampath.errors import (
@@ -191,6 +192,32 @@ def job(args: argparse.Namespace) -> tuple[str, int]:
     if failed:
         return table + "\n" + f"dampath: job not done: {failed[0]} ({len(failed)} stage runs)", 1
     return table, 0
+
+
+def plan(args: argparse.Namespace) -> tuple[str, int]:
+    """Plan and verify a job (``dampath.planning``); write its folder; exit 1 when the
+    plant is infeasible (plan.json and report.md then say what blocked)."""
+    from dampath.plan import PlanConfig
+    from dampath.plan_files import write_plan
+    from dampath.planning import Planning
+
+    path = as_path(args.config)
+    config = validate(PlanConfig, read_yaml(path), str(path))
+    note = (lambda text: None) if args.quiet else _note
+    planning = Planning(config, path, note, _progress(args.quiet))
+    out = Path(args.out)
+    with result_folder(out, "plan", args.force, names=FLAGS) as staging:
+        outcome = planning.run()
+        written = write_plan(staging, out, planning, outcome)
+    text = (out / "report.md").read_text("utf-8").rstrip()
+    text += "\nwritten: " + ", ".join(str(out / name) for name in written)
+    if not outcome.ok:
+        return text + "\ndampath: plan infeasible (report.md says what blocked)", 1
+    return text, 0
+
+
+def _note(text: str) -> None:
+    print(f"dampath plan: {text}", file=sys.stderr, flush=True)
 
 
 def job_table(summary: dict) -> str:
@@ -486,6 +513,15 @@ def build_parser() -> argparse.ArgumentParser:
     work.add_argument("--quiet", action="store_true", help="no progress bars")
     work.add_argument("--animate", action="store_true", help="also write viewer.html (3-D)")
     work.add_argument("--fps", type=float, default=25.0, help="viewer frames per second (25)")
+    planner = commands.add_parser(
+        "plan", help="plan and verify a dam job for a plant (PLAN.yaml); write the job files"
+    )
+    planner.add_argument("config", help="plan YAML file, e.g. configs/plans/westinghouse_51.yaml")
+    planner.add_argument(
+        "--out", default="results/plan", help="output folder (default: results/plan)"
+    )
+    planner.add_argument("--force", action="store_true", help=FORCE_HELP)
+    planner.add_argument("--quiet", action="store_true", help="no progress notes or bars")
     pictures = commands.add_parser("animate", help="viewer.html and animation of a run folder")
     pictures.add_argument("folder", help="a folder written by dampath simulate")
     pictures.add_argument("--fps", type=float, default=25.0, help="frames per second (25)")
@@ -529,6 +565,8 @@ def run(args: argparse.Namespace) -> tuple[str, int]:
         return simulate(args)
     if args.command == "job":
         return job(args)
+    if args.command == "plan":
+        return plan(args)
     if args.command == "bench":
         return bench(args), 0
     if args.command == "animate":

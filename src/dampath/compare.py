@@ -149,7 +149,8 @@ def drive(
 ) -> np.ndarray:
     """Integrate ``ticks`` ticks of period ``dt`` from ``q0`` with ``solver`` (explicit
     Euler); the positions (ticks + 1, n). With ``shadow`` (the other method), every tick's
-    problem is solved by it too and compared; ``observe`` sees every tick."""
+    problem is solved by it too and compared; ``observe`` sees every tick, and a true
+    answer from it ends the run there (the positions so far)."""
     q = np.array(q0, dtype=float)
     qs = [q]
     for k in range(ticks):
@@ -162,8 +163,8 @@ def drive(
             comparison = compare_results(*pair)
         q = q + dt * result.qdot
         qs.append(q)
-        if observe is not None:
-            observe(k, q, result, comparison)
+        if observe is not None and observe(k, q, result, comparison):
+            break  # the observer asks to stop here
     return np.array(qs)
 
 

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from dampath.errors import ConfigError
-from dampath.scene import polygon_area_centroid, section_diagonal
+from dampath.scene import polygon_area_centroid
 
 #: Aluminium's density, kg/m^3: the 6061 alloy's 2.7 g/cm^3 (0.0975 lb/in^3), as
 #: material-properties.org, "What is Density of Aluminium Alloys - 6061 Alloy", gives it. That
@@ -154,14 +154,24 @@ def _strip_outline(r: float, low: float, high: float, points: int) -> np.ndarray
 
 def manway_fit(segment: DamSegment, manway_diameter: float, clearance: float) -> str | None:
     """Why ``segment`` cannot pass a manway of ``manway_diameter`` (m) lengthwise keeping
-    ``clearance`` (m, the carry's d_s) all round, or None when it can: its narrowest
-    cross-section's diagonal (``scene.section_diagonal``; width by thickness for a dam's
-    plate) plus twice the clearance must be at most the bore."""
-    diagonal = section_diagonal((segment.length, segment.width, segment.thickness))
+    ``clearance`` (m, the carry's d_s) all round, or None when it can (``section_fit`` of
+    its width by its thickness)."""
+    section = (segment.width, segment.thickness)
+    return section_fit(segment.name, section, manway_diameter, clearance)
+
+
+def section_fit(
+    name: str, section: tuple[float, float], manway_diameter: float, clearance: float
+) -> str | None:
+    """Why a piece ``name`` of cross-section ``section`` (m, its two sides) cannot pass a
+    manway of ``manway_diameter`` (m) lengthwise keeping ``clearance`` (m) all round, or
+    None when it can: the section's diagonal plus twice the
+    clearance must be at most the bore."""
+    diagonal = math.hypot(*section)
     if diagonal + 2 * clearance <= manway_diameter:
         return None
     return (
-        f"{segment.name}: its cross-section ({segment.width:.3f} x {segment.thickness:.3f} m, "
+        f"{name}: its cross-section ({section[0]:.3f} x {section[1]:.3f} m, "
         f"diagonal {diagonal:.3f} m) plus twice d_s ({clearance:g} m) does not pass the "
         f"manway's {manway_diameter:.3f} m bore"
     )

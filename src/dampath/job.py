@@ -59,6 +59,7 @@ from dampath.objective import Posture
 from dampath.path import Edge, JointPath, MotionLimits, ToolPath
 from dampath.planner import Planner
 from dampath.robots import UrdfRobot, load_robot
+from dampath.robots.robot import Robot
 from dampath.scenario import (
     MAX_TICKS,
     Scenario,
@@ -102,7 +103,7 @@ class TransferConfig(Model):
     ``prismatic_margin`` (m, in [0, 0.1]) inside the joint limits where the transfer's ends
     do (default 0: the shipped jobs' taught ends ride the limits, docs/plants.md), or the
     IK file's ``joint_limits.margin_rad`` and ``margin_m`` where those are wider; the
-    planner's random ``seed``."""
+    planner's random ``seed`` and its budget of configuration ``checks`` per transfer."""
 
     velocity_scale: bounded(0.0, 1.0, open_low=True) = 0.5
     acceleration: bounded(0.0, 20.0, open_low=True) = 1.0
@@ -112,13 +113,16 @@ class TransferConfig(Model):
     revolute_margin: bounded(0.0, 0.5) = 0.0
     prismatic_margin: bounded(0.0, 0.1) = 0.0
     seed: Annotated[int, pydantic.Field(ge=0)] = 0
+    checks: Annotated[int, pydantic.Field(ge=1000, le=10_000_000)] = 500_000
 
 
 class StageConfig(Model):
     """One stage: its ``name``, the ``segment`` it works on (for the summary), what the
     tool ``holds``, the segments ``seated``, the seated one the gripper ``touches``, an
     optional ``safety_distance`` (m, in [0, 1]); and either a ``path`` (at least two tool
-    waypoints, the first at time 0) or a ``transfer`` (a configuration, m and rad)."""
+    waypoints, the first at time 0) or a ``transfer`` (a configuration, m and rad), with
+    optionally its ``via`` configurations (a path planned before, ``dampath plan``'s: the
+    transfer then follows them instead of planning its own)."""
 
     name: Name
     segment: Name
@@ -128,11 +132,21 @@ class StageConfig(Model):
     safety_distance: bounded(0.0, 1.0) | None = None
     path: Annotated[tuple[WaypointConfig, ...], pydantic.Field(min_length=2)] | None = None
     transfer: tuple[bounded(-1000.0, 1000.0), ...] | None = None
+    via: (
+        Annotated[tuple[tuple[bounded(-1000.0, 1000.0), ...], ...], pydantic.Field(max_length=1000)]
+        | None
+    ) = None
 
     @pydantic.model_validator(mode="after")
     def _consistent(self) -> StageConfig:
         if (self.path is None) == (self.transfer is None):
             raise ValueError(f"stage {self.name!r}: give a path or a transfer, not both")
+        if self.via is not None and self.transfer is None:
+            raise ValueError(f"stage {self.name!r}: via is a transfer's, and it has none")
+        if self.via is not None and any(len(v) != len(self.transfer) for v in self.via):
+            raise ValueError(
+                f"stage {self.name!r}: every via needs {len(self.transfer)} values, as transfer"
+            )
         if self.holds is not None and self.holds in self.seated:
             raise ValueError(f"stage {self.name!r}: {self.holds!r} is held and seated")
         if self.touches is not None and self.touches not in self.seated:
@@ -193,7 +207,7 @@ class StageRun:
 
     index: int
     config: StageConfig
-    scenario: Scenario
+    scenario: Scenario | None
     runs: list[Run]
     verdicts: list[Verdict]
 
@@ -203,14 +217,29 @@ class Job:
     its segments, their ``seats`` (4x4, world) and seated solids; transfers are planned
     once, on first use."""
 
-    def __init__(self, config: JobConfig, source: Path) -> None:
+    def __init__(
+        self,
+        config: JobConfig,
+        source: Path,
+        *,
+        robot: Robot | None = None,
+        plant: Scene | None = None,
+        ik: IKConfig | None = None,
+        payloads: dict[str, Payload] | None = None,
+    ) -> None:
+        """The job of ``config`` read from ``source``; ``robot``, ``plant``, ``ik`` and
+        ``payloads`` (by segment), when given, stand for what its files name (a planner's
+        candidate job, made in memory; every check still runs)."""
         self.config, self.source = config, source
-        self.robot = load_robot(config.robot, source.parent)
+        self.robot = robot or load_robot(config.robot, source.parent)
         self.robot.check_within_limits(config.start.seed, f"{source}: field 'start.seed'")
-        self.plant = load_scene(source.parent / config.scene)
-        self.ik = load(IKConfig, source.parent / config.ik)
+        self.plant = plant or load_scene(source.parent / config.scene)
+        self.ik = ik or load(IKConfig, source.parent / config.ik)
+        given = payloads or {}
         self.payloads = {
-            name: load(PayloadConfig, source.parent / s.payload).to_payload()
+            name: given[name]
+            if name in given
+            else load(PayloadConfig, source.parent / s.payload).to_payload()
             for name, s in config.segments.items()
         }
         self.seats = {
@@ -228,6 +257,8 @@ class Job:
         for k, stage in enumerate(config.stages):
             if stage.transfer is not None:
                 self.robot.check_within_limits(stage.transfer, f"{source}: stages[{k}].transfer")
+                for i, via in enumerate(stage.via or ()):
+                    self.robot.check_within_limits(via, f"{source}: stages[{k}].via[{i}]")
         if any(stage.transfer is not None for stage in config.stages):
             self._check_transfer_speed()
 
@@ -370,10 +401,20 @@ class Job:
             scenario_config = validate(ScenarioConfig, fields, f"{self.source}: {where}")
         return Scenario(scenario_config, self.robot, scene, ik, path, self.source)
 
+    def planned(self, k: int) -> list[np.ndarray] | None:
+        """Stage ``k``'s transfer as it was planned or given (configurations, from where it
+        started to its goal), once its scenario was made; else None."""
+        return self._plans.get(k)
+
     def _plan(self, k: int, q: np.ndarray, scene: Scene, ik: IKConfig) -> list[np.ndarray]:
-        """Stage ``k``'s transfer from ``q``, planned on first use and kept."""
+        """Stage ``k``'s transfer from ``q``: its ``via`` configurations where it has them,
+        else planned on first use; kept."""
+        stage = self.config.stages[k]
+        if k not in self._plans and stage.via is not None:
+            vias = [np.array(v, dtype=float) for v in stage.via]
+            self._plans[k] = [q, *vias, np.array(stage.transfer, dtype=float)]
         if k not in self._plans:
-            stage, transfer = self.config.stages[k], self.config.transfer
+            transfer = self.config.transfer
             probe = METHODS["qp"](self.robot, scene, ik)
             tick = ik.joint_limits  # the tick's own margin, where wider: a plan stays outside it
             margin = self.robot.by_kind(
@@ -386,6 +427,7 @@ class Job:
                 self.robot.limits.upper - margin,
                 ik.distances.safety_distance + transfer.margin,
                 ik.distances.safety_distance - 1e-6,
+                checks=transfer.checks,
             )
             try:
                 self._plans[k] = planner.plan(q, np.array(stage.transfer), transfer.seed + k)
@@ -426,33 +468,19 @@ def run_job(
     working-set method when both run), until a stage fails its checks (``judge``): the
     stages run, each with the runs it had. A stage that does not start where the robot is
     (its first waypoint more than the tolerances away) is a ScenarioError."""
-    first, _ = job.scenario(0, np.array(job.config.start.seed, dtype=float))
-    qp0, ws0 = (METHODS[m](job.robot, first.scene, first.ik_config) for m in METHODS)
-    start = optimal_start(first, qp0, ws0)
-    check_start(start, first)
-    stages = [StageRun(k, s, first, [], []) for k, s in enumerate(job.config.stages)]
+    start = job_start(job)
+    stages = [StageRun(k, s, None, [], []) for k, s in enumerate(job.config.stages)]
     both = set(methods) == set(METHODS)
     for method in methods:
         begin: StartReport | Resume = start
         for stage in stages:
-            scenario, objectives = job.scenario(stage.index, begin.q)
-            stage.scenario = scenario
-            solver = METHODS[method](
-                job.robot, scenario.scene, scenario.ik_config, objectives=objectives
+            scenario, run, verdict = run_stage(
+                job, stage.index, begin, method, both and method == "qp", progress
             )
-            shadow = None
-            if both and method == "qp":
-                shadow = METHODS["working-set"](job.robot, scenario.scene, scenario.ik_config)
-            if stage.index:
-                probe = solver if method == "qp" else None
-                begin = resume(scenario, probe, begin.q, stage)
-            prepare(scenario, solver, shadow, begin.q)
-            bar_of = progress or no_progress
-            with bar_of(f"{method} {stage.config.name}", scenario.ticks) as bar:
-                run = simulate(scenario, solver, begin, shadow, bar.update)
+            stage.scenario = scenario
             stage.runs.append(run)
-            stage.verdicts.append(judge(run, job.robot, scenario))
-            if not stage.verdicts[-1].ok:
+            stage.verdicts.append(verdict)
+            if not verdict.ok:
                 break  # as a crew stops the job: the later stages are not run
             begin = Resume(run.q[-1], ())
     for stage in stages:
@@ -461,6 +489,54 @@ def run_job(
             assert qp.agreement is not None
             qp.agreement.divergence = divergence(qp.q, ws.q)
     return start, [stage for stage in stages if stage.runs]
+
+
+def job_start(job: Job) -> StartReport:
+    """START (section 3.3) at the first stage's start, from ``start.seed``; checked."""
+    first, _ = job.scenario(0, np.array(job.config.start.seed, dtype=float))
+    qp0, ws0 = (METHODS[m](job.robot, first.scene, first.ik_config) for m in METHODS)
+    start = optimal_start(first, qp0, ws0)
+    check_start(start, first)
+    return start
+
+
+def run_stage(
+    job: Job,
+    k: int,
+    begin: StartReport | Resume,
+    method: str,
+    shadowed: bool = False,
+    progress: Progress | None = None,
+    halt: bool = False,
+    solvers: dict | None = None,
+) -> tuple[Scenario, Run, Verdict]:
+    """Stage ``k`` run by ``method`` from ``begin`` (START, or where the last stage ended:
+    its W(0) is then the QP's active set at its first tick, ``resume``), shadowed by the
+    working-set method when ``shadowed``; its scenario, run and verdict. With ``halt``,
+    the run ends at its first tick that is not solved (``simulate``). ``solvers``: a cache
+    of the solvers of stages without extra objectives, by method, scene and IK settings
+    (a run resets its solver first; a planner's many short runs)."""
+    scenario, objectives = job.scenario(k, begin.q)
+    key = (method, scenario.scene.digest(), scenario.ik_config.model_dump_json())
+    if solvers is not None and not objectives and key in solvers:
+        solver = solvers[key]
+    else:
+        solver = METHODS[method](
+            job.robot, scenario.scene, scenario.ik_config, objectives=objectives
+        )
+        if solvers is not None and not objectives:
+            solvers[key] = solver
+    shadow = None
+    if shadowed:
+        shadow = METHODS["working-set"](job.robot, scenario.scene, scenario.ik_config)
+    name = job.config.stages[k].name
+    if not isinstance(begin, StartReport):
+        probe = solver if method == "qp" else None
+        begin = resume(scenario, probe, begin.q, f"stages[{k}] ({name})")
+    prepare(scenario, solver, shadow, begin.q)
+    with (progress or no_progress)(f"{method} {name}", scenario.ticks) as bar:
+        run = simulate(scenario, solver, begin, shadow, bar.update, halt)
+    return scenario, run, judge(run, job.robot, scenario)
 
 
 def prepare(scenario: Scenario, solver: IKSolver, shadow: IKSolver | None, q: np.ndarray) -> None:
@@ -474,7 +550,7 @@ def prepare(scenario: Scenario, solver: IKSolver, shadow: IKSolver | None, q: np
         shadow.solve(result.problem)
 
 
-def resume(scenario: Scenario, qp: IKSolver | None, q: np.ndarray, stage: StageRun) -> Resume:
+def resume(scenario: Scenario, qp: IKSolver | None, q: np.ndarray, where: str) -> Resume:
     """Where a later stage starts: ``q``, which must put the tool on the stage's first
     pose, and the active set of the first tick of ``qp`` (a QP solver of the stage; one is
     made when None) as W(0)."""
@@ -485,7 +561,7 @@ def resume(scenario: Scenario, qp: IKSolver | None, q: np.ndarray, stage: StageR
     tol = scenario.config.tolerances
     if np.linalg.norm(error[:3]) > tol.position or np.linalg.norm(error[3:]) > tol.orientation:
         raise ScenarioError(
-            f"stages[{stage.index}] ({stage.config.name}) starts "
+            f"{where} starts "
             f"{1e3 * np.linalg.norm(error[:3]):.1f} mm and "
             f"{math.degrees(np.linalg.norm(error[3:])):.2f} deg from where the tool is"
         )

@@ -2,7 +2,7 @@
 into a run's folder), and the one way it writes there.
 
 A results folder holds dampath's files and a marker, ``.dampath-results.json``: the dampath
-version, the kind of run (``simulate``, ``job`` or ``bench``) and the manifest, each file
+version, the kind of run (``simulate``, ``job``, ``bench`` or ``plan``) and the manifest, each file
 dampath wrote with its size (bytes) and SHA-256. A file is dampath's when the manifest names
 it and it is still what dampath wrote (a regular file of that size and digest); anything
 else in the folder is the user's, and dampath never replaces or deletes it.
@@ -60,6 +60,16 @@ WRITES = {
     ),
     "job": ("summary.json", "trajectory.npz", "viewer.html"),
     "bench": ("latest.json", "scaling_pairs.png", "scaling_joints.png", "service.json"),
+    "plan": (
+        "install.yaml",
+        "remove.yaml",
+        "plan.json",
+        "report.md",
+        *(
+            f"payload_{n}.yaml"
+            for n in ("side_1", "side_2", "centre", *(f"strip_{k}" for k in range(1, 8)))
+        ),
+    ),
 }
 
 FileName = Annotated[str, pydantic.Field(min_length=1, max_length=255, pattern=r"^[^/\\\x00]+$")]
@@ -77,7 +87,7 @@ class Marker(Model):
     run and the manifest of the files it wrote there."""
 
     dampath: Annotated[str, pydantic.Field(min_length=1, max_length=64)]
-    kind: Literal["simulate", "job", "bench"]
+    kind: Literal["simulate", "job", "bench", "plan"]
     files: dict[FileName, Entry]
 
     @pydantic.model_validator(mode="after")

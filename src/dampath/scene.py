@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+import weakref
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Annotated, Any
@@ -110,6 +111,16 @@ def polygon_area_centroid(outline: np.ndarray) -> tuple[float, np.ndarray]:
     area = cross.sum() / 2
     centroid = np.array([((x + xn) * cross).sum(), ((y + yn) * cross).sum()]) / (6 * area)
     return float(abs(area)), centroid
+
+
+#: The parts whose solids were checked, by id, each with a weak reference (an id is
+#: reused once its part is gone): a scene made from another one's parts checks none again.
+_CHECKED: dict[int, weakref.ref] = {}
+
+
+def _was_checked(part: Part) -> bool:
+    ref = _CHECKED.get(id(part))
+    return ref is not None and ref() is part
 
 
 def check_solid(solid: Solid, where: str) -> None:
@@ -293,8 +304,12 @@ class Scene:
         for part in self.parts:
             if not part.solids:
                 raise ConfigError(f"scene part {part.name!r} has no solids")
+            if _was_checked(part):
+                continue  # the same part of another scene (dataclasses.replace)
             for k, solid in enumerate(part.solids):
                 check_solid(solid, f"scene part {part.name!r}, solid {k}")
+            key = id(part)
+            _CHECKED[key] = weakref.ref(part, lambda _, key=key: _CHECKED.pop(key, None))
         self.frames = {"world": np.eye(4), **self.frames}
 
     @property

@@ -3,7 +3,8 @@ their clearance in the plant; what a planner tries before it runs a stage tick b
 
 Each seed converges by the tick itself (the QP method, its joint limits and the held
 payload's rows kept, the plant's parts left out, so that a seed inside an obstacle still
-moves): the target steps from the tool towards the pose by at most ``reach`` (m) and
+moves; or, ``avoid``, with the whole scene, from a seed clear of it, the dampers keeping it
+clear): the target steps from the tool towards the pose by at most ``reach`` (m) and
 ``turn`` (rad) a step (the task refuses a target far from the tool), the tick's answer
 integrated over ``dt`` (s). A seed has converged when the tool is within ``tolerance`` (m,
 rad) of the pose; a tick whose task is relaxed still moves towards it (a step beyond the
@@ -59,16 +60,32 @@ def reach_pose(
     turn: float = 0.2,
     tolerance: tuple[float, float] = (1e-4, 1e-3),
     distinct: float = 0.05,
+    avoid: bool = False,
+    via: tuple[np.ndarray, ...] = (),
+    accept: tuple[float, float] | None = None,
 ) -> list[Reached]:
     """The distinct configurations the ``seeds`` (each (n,)) converge to on ``pose`` (4x4,
-    world), the clearest first."""
-    free = METHODS["qp"](robot, dataclasses.replace(scene, parts=()), ik)
+    world), the clearest first. With ``avoid``, each seed converges in the whole scene
+    (the tick's dampers keep it clear on the way) and a seed nearer than d_s is skipped.
+    Each seed visits the ``via`` poses (4x4, world) first, in order. With ``accept`` (m,
+    rad), a seed that ends its steps within it of ``pose`` (held off by a joint limit or
+    a damper) counts too: its tool is then near the pose, not on it."""
     whole = METHODS["qp"](robot, scene, ik)
+    free = whole if avoid else METHODS["qp"](robot, dataclasses.replace(scene, parts=()), ik)
     lower, upper = robot.limits.lower, robot.limits.upper
+    least = ik.distances.safety_distance
     found: list[Reached] = []
     for seed in seeds:
         start = np.clip(np.asarray(seed, dtype=float), lower, upper)
-        q = converge(free, pose, start, dt, steps, reach, turn, tolerance)
+        if avoid and whole.distances(start).distance.min() < least:
+            continue
+        q: np.ndarray | None = start
+        for target in (*via, pose):
+            if q is not None:
+                last = target is pose and accept is not None
+                q = converge(
+                    free, target, q, dt, steps, reach, turn, tolerance, accept if last else None
+                )
         if q is None or any(np.abs(q - r.q).max() < distinct for r in found):
             continue
         report = whole.distances(q)
@@ -86,16 +103,20 @@ def converge(
     reach: float,
     turn: float,
     tolerance: tuple[float, float],
+    accept: tuple[float, float] | None = None,
 ) -> np.ndarray | None:
     """``q`` moved by ``solver``'s ticks until the tool is on ``pose``, or None when it is
-    not within ``steps`` (a tick the method gives up on ends it)."""
+    not within ``steps`` (a tick the method gives up on ends it); with ``accept`` (m, rad),
+    ``q`` after the last step when the tool is within it of the pose."""
     still = np.zeros(6)
-    for _ in range(steps):
+    for step in range(steps + 1):
         here = solver.fk(q)
         error = kernels.pose_error(here, pose)
         position, angle = float(np.linalg.norm(error[:3])), float(np.linalg.norm(error[3:]))
         if position <= tolerance[0] and angle <= tolerance[1]:
             return q
+        if step == steps:
+            break
         share = min(1.0, reach / max(position, 1e-12), turn / max(angle, 1e-12))
         target = np.eye(4)
         target[:3, 3] = here[:3, 3] + share * error[:3]
@@ -104,4 +125,6 @@ def converge(
         if result.status not in MOVING:
             return None
         q = q + dt * result.qdot
+    if accept is not None and position <= accept[0] and angle <= accept[1]:
+        return q
     return None

@@ -18,7 +18,7 @@ from dampath.clearance import DistanceReport
 from dampath.compare import Agreement, TickComparison, divergence, drive
 from dampath.methods import METHODS
 from dampath.realtime import gc_paused
-from dampath.result import StepResult
+from dampath.result import StepResult, StepStatus
 from dampath.scenario import Scenario, make_solver
 from dampath.solver import IKSolver
 from dampath.start import StartReport, check_start, optimal_start
@@ -68,8 +68,15 @@ class _Recorder:
     only, never the results themselves, so that a long run does not burden the garbage
     collector of the loop it times."""
 
-    def __init__(self, scenario: Scenario, solver: IKSolver, progress: Callable[[], object]):
+    def __init__(
+        self,
+        scenario: Scenario,
+        solver: IKSolver,
+        progress: Callable[[], object],
+        halt: bool = False,
+    ):
         self.scenario, self.solver, self.progress = scenario, solver, progress
+        self.halt = halt
         self.parts = scenario.scene.part_names
         self.qdot: list[np.ndarray] = []
         self.errors: list[np.ndarray] = []
@@ -93,7 +100,7 @@ class _Recorder:
 
     def observe(
         self, k: int, q: np.ndarray, result: StepResult, comparison: TickComparison | None
-    ) -> None:
+    ) -> bool:
         if k:  # this tick's distances, at q_k, are the check of tick k - 1
             self.check(self._report(result))
         pose = self.scenario.path.at((k + 1) * self.scenario.dt)[0]
@@ -108,6 +115,7 @@ class _Recorder:
             self.agreement.add(comparison)
         self._q = q
         self.progress()
+        return self.halt and result.status is not StepStatus.SOLVED
 
     def _report(self, result: StepResult) -> DistanceReport | None:
         """The distances at the q the tick was built at: the tick's own, or, for a tick
@@ -148,16 +156,18 @@ def simulate(
     start: Begin,
     shadow: IKSolver | None = None,
     progress: Callable[[], object] = lambda: None,
+    halt: bool = False,
 ) -> Run:
     """Integrate the path with ``solver`` from theta(0), W(0) (explicit Euler at the
     scenario's rate, :func:`dampath.compare.drive`). With ``shadow`` (the other method),
     it solves every tick's problem too and their agreement is recorded. ``progress()`` is
-    called after every tick. The loop runs with the cyclic garbage collector paused
-    (:func:`dampath.realtime.gc_paused`)."""
+    called after every tick. With ``halt``, the run ends at its first tick that is not
+    solved (a screening run: it has failed). The loop runs with the cyclic garbage
+    collector paused (:func:`dampath.realtime.gc_paused`)."""
     for method in (solver, shadow):
         if method is not None:
             method.reset(start.working_set)
-    recorder = _Recorder(scenario, solver, progress)
+    recorder = _Recorder(scenario, solver, progress, halt)
     with gc_paused():  # as a controller's loop runs (dampath.realtime)
         q = drive(
             solver,

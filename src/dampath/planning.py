@@ -1,0 +1,923 @@
+"""``dampath plan``'s search: every taught number of a job found from the plant, the dam and
+the mount, then the job verified as it will run (docs/plants.md, "The whole job").
+
+For each roll of the dam at the seat (a cut dam's; a given dam has its own seats), the
+install is searched segment by segment, in order, each with the segments before it seated:
+
+1. **screening**: for each grip and roll at the manway, the take pose's IK from
+   ``search.ik_seeds`` seeds (``screening.reach_pose``), the clearest ``configurations``
+   kept (at least the carry's d_s); the first segment's is moved by START;
+2. **tick-level stages** at the screening rate, the plan's job stages themselves (a
+   candidate job made in memory, ``job.run_stage``): take and pull out (screened in the
+   plant alone: the seated segments are in the nozzle, far from it), carry (for each
+   approach height), insert, release and withdraw; each must pass the job's checks with
+   no tick under its d_s;
+3. **transfers**: the return from the last segment's withdrawal to this take, planned by
+   OMPL (``transfer_seeds`` seeds) and followed by the tick.
+
+The first candidate that passes is kept (the order is fixed: seeds make it deterministic).
+The install ends with a transfer to a take configuration (the park: the last segment's,
+else the first's), where the removal starts. The removal is the
+reverse, its transfers to the install's withdrawal and pulled-out configurations; it runs
+at the screening rate as a whole job. Then both jobs, their transfers fixed (``via``), are
+verified at the job's rate with both methods: every stage run, ok, no tick under d_s, 100 %
+the same active set. Every candidate is recorded with why it failed.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from dampath.checks import Verdict
+from dampath.config import IKConfig, load, validate
+from dampath.dam import DamSegment, seat_depth, section_fit
+from dampath.errors import ConfigError, InputError, ScenarioError
+from dampath.job import Job, JobConfig, Progress, Resume, job_start, run_job, run_stage
+from dampath.methods import METHODS
+from dampath.plan import (
+    PlanConfig,
+    along_axis,
+    bores,
+    cut_segments,
+    grip_payload,
+    in_frame,
+    segment_order,
+    stage_time,
+    take_pose,
+    tool_at,
+)
+from dampath.report import summarize_job
+from dampath.robots import load_robot
+from dampath.scenario import Scenario
+from dampath.scene import Payload, PayloadConfig, pose_from_xyz_rpy
+from dampath.scenes import load_scene
+from dampath.screening import reach_pose
+from dampath.simulate import Run
+
+#: Joints nearer their limit than this (rad or m) are named as limiting in a failure.
+AT_LIMIT = 1e-3
+#: The removal pushes a segment into the manway through the install's pull-out run
+#: backwards: its configurations at this many equal steps, and at 1, 2, 4... ticks from
+#: the take, which may sit at d_s (straight edges between them; 5 steps cut its corners
+#: under d_s, the damper then held the task back).
+PULL_VIAS = 16
+
+
+@dataclass(frozen=True)
+class Grip:
+    """One way to hold a segment: its ``name``, the payload file's content and the payload."""
+
+    name: str
+    config: PayloadConfig
+    payload: Payload
+
+
+@dataclass
+class Pick:
+    """A segment's install as found: its grip, its roll at the manway (rad), the approach
+    height (m), its stages (job-file dicts) and the configurations the removal returns to:
+    at the take, pulled out, and after the withdrawal (each (n,))."""
+
+    segment: str
+    grip: Grip
+    roll: float
+    approach: float
+    stages: list[dict]
+    q_take: np.ndarray
+    q_pulled: np.ndarray
+    q_withdrawn: np.ndarray
+    seed: np.ndarray
+    take: np.ndarray
+    pulled: np.ndarray
+    pull_path: list[np.ndarray]
+    arrival: dict | None = None
+
+
+@dataclass
+class Outcome:
+    """What a plan found: ``ok``; the job files' contents (``install``, ``remove``) and the
+    payload files by name, when ok; every candidate tried (``candidates``), the one that
+    got furthest when nothing passed (``blocked``), the seconds per phase (``phases``) and
+    the verification's summaries."""
+
+    ok: bool = False
+    install: dict | None = None
+    remove: dict | None = None
+    payloads: dict[str, PayloadConfig] = field(default_factory=dict)
+    candidates: list[dict] = field(default_factory=list)
+    blocked: dict | None = None
+    phases: dict[str, float] = field(default_factory=dict)
+    verified: dict[str, dict] = field(default_factory=dict)
+    choice: dict = field(default_factory=dict)
+
+
+class Planning:
+    """One plan: PLAN.yaml's configuration read from ``source``; :meth:`run` searches and
+    verifies. ``note(text)`` is told each step, ``progress`` shows the verification runs."""
+
+    def __init__(
+        self,
+        config: PlanConfig,
+        source: Path,
+        note: Callable[[str], None] = lambda text: None,
+        progress: Progress | None = None,
+    ) -> None:
+        self.config, self.source, self.note, self.progress = config, source, note, progress
+        here = source.parent
+        self.robot = load_robot(config.robot, here)
+        self.plant = load_scene(here / config.scene)
+        self.ik = load(IKConfig, here / config.ik)
+        frames = {}
+        for key, name in (
+            ("handover.frame", config.handover.frame),
+            ("seat.frame", config.seat.frame),
+        ):
+            try:
+                frames[key] = self.plant.frame(name)
+            except ConfigError as exc:
+                raise ConfigError(f"{source}: field '{key}': {exc}") from None
+        self.manway, self.nozzle = frames["handover.frame"], frames["seat.frame"]
+        manway_bore, nozzle_bore, face = bores(self.plant, config)
+        self.manway_bore = manway_bore
+        self.carry_ds = (
+            self.ik.distances.safety_distance
+            if config.safety.carry is None
+            else config.safety.carry
+        )
+        self.dam: list[DamSegment] = []
+        self.grips: dict[str, list[Grip]] = {}
+        self.given: dict[str, tuple[tuple[float, ...], tuple[float, ...]]] = {}
+        if config.dam.cut is not None:
+            self.dam = cut_segments(config, nozzle_bore)
+            self.depth = seat_depth(face, config.dam.cut.thickness, config.seat.standoff)
+            for segment in self.dam:
+                self.grips[segment.name] = []
+                for g in config.grip.grips:
+                    payload_config = grip_payload(segment, g, config.grip)
+                    self.grips[segment.name].append(
+                        Grip(g, payload_config, payload_config.to_payload())
+                    )
+        else:
+            assert config.dam.segments is not None
+            for name, given in config.dam.segments.items():
+                self.given[name] = (given.xyz, given.rpy)
+                self.grips[name] = []
+                for k, file in enumerate(given.payloads):
+                    payload_config = load(PayloadConfig, here / file)
+                    grip = Grip(Path(file).stem, payload_config, payload_config.to_payload())
+                    self.grips[name].append(grip)
+                    if k and not np.allclose(grip.payload.size, self.grips[name][0].payload.size):
+                        raise ConfigError(
+                            f"field 'dam.segments.{name}.payloads': {file} is not the same "
+                            "plate as the first (each file is one grip of one plate)"
+                        )
+        self.order = segment_order(list(self.grips), config.dam.order)
+        self.fk = METHODS["qp"](self.robot, self.plant, self.ik).fk
+        self.outcome = Outcome(phases={"screening": 0.0, "stages": 0.0, "transfers": 0.0})
+        self.outcome.phases["verification"] = 0.0
+        self._takes: dict[tuple, list[np.ndarray]] = {}
+        self._found: list[np.ndarray] = []  # every take found: seeds for the next
+        self._solvers: dict = {}  # the screening runs' solvers, by scene (job.run_stage)
+        self._pulls: dict[tuple, tuple[Any, Any] | None] = {}
+
+    # -- the poses --------------------------------------------------------------------
+
+    def seats(self, roll: float | None) -> dict[str, tuple[list[float], list[float]]]:
+        """Every segment's seated frame in the seat's frame (xyz m, rpy rad) at the dam's
+        ``roll`` (rad; None: the given dam's)."""
+        if roll is None:
+            return {n: (list(xyz), list(rpy)) for n, (xyz, rpy) in self.given.items()}
+        return {
+            s.name: tuple(list(map(_r9, v)) for v in s.seat(roll, self.depth)) for s in self.dam
+        }
+
+    def seat_tool(self, seat: tuple[list[float], list[float]], grip: Grip) -> np.ndarray:
+        """The tool's pose (4x4, world) with ``grip``'s plate on ``seat``."""
+        return tool_at(self.nozzle @ pose_from_xyz_rpy(*seat), grip.payload)
+
+    # -- building candidate jobs --------------------------------------------------------
+
+    def values(self, q: np.ndarray) -> list[float]:
+        """A configuration as a job file holds it: rounded to 1e-9, inside the limits."""
+        limits = self.robot.limits
+        return [_r9(v) for v in np.clip(q, limits.lower + 1e-9, limits.upper - 1e-9)]
+
+    def job(
+        self,
+        stages: list[dict],
+        seats: dict,
+        grips: dict[str, Grip],
+        q: np.ndarray,
+        rate: float,
+        transfer_seed: int = 0,
+    ) -> Job:
+        """A job of ``stages`` (job-file dicts) with the segments' ``seats`` and ``grips``
+        (by segment), START's seed ``q``, at ``rate`` (Hz), made in memory."""
+        config = self.config
+        transfer = config.transfer.model_copy(
+            update={
+                "seed": config.transfer.seed + transfer_seed,
+                "checks": config.search.transfer_checks,
+            }
+        )
+        data = {
+            "robot": config.robot if isinstance(config.robot, str) else config.robot.model_dump(),
+            "scene": config.scene,
+            "ik": config.ik,
+            "rate_hz": rate,
+            "start": {"seed": self.values(q)},
+            "segments": {
+                name: {
+                    "payload": f"payload_{name}.yaml",
+                    "frame": config.seat.frame,
+                    "xyz": seats[name][0],
+                    "rpy": seats[name][1],
+                }
+                for name in grips
+            },
+            "transfer": transfer.model_dump(),
+            "tolerances": config.tolerances.model_dump(),
+            "stages": stages,
+        }
+        job_config = validate(JobConfig, data, f"{self.source}: the planned job")
+        payloads = {name: g.payload for name, g in grips.items()}
+        return Job(
+            job_config,
+            self.source,
+            robot=self.robot,
+            plant=self.plant,
+            ik=self.ik,
+            payloads=payloads,
+        )
+
+    def path_stage(self, name: str, segment: str, points: list, **fields: Any) -> dict:
+        """A path stage: ``points`` (frame name, 4x4 world pose, time from the last)."""
+        path, t = [], 0.0
+        previous = None
+        for frame, pose, given in points:
+            if previous is not None:
+                t += stage_time([previous, pose], self.config.speeds, given)
+            xyz, rpy = in_frame(self.plant.frame(frame), pose)
+            path.append({"time": round(t, 6), "frame": frame, "xyz": xyz, "rpy": rpy})
+            previous = pose
+        return {"name": name, "segment": segment, **_stage_fields(fields), "path": path}
+
+    def transfer_stage(self, name: str, segment: str, goal: np.ndarray, **fields: Any) -> dict:
+        return {
+            "name": name,
+            "segment": segment,
+            **_stage_fields(fields),
+            "transfer": self.values(goal),
+        }
+
+    # -- running and judging ------------------------------------------------------------
+
+    @contextmanager
+    def phase(self, name: str) -> Iterator[None]:
+        began = time.monotonic()
+        try:
+            yield
+        finally:
+            self.outcome.phases[name] += time.monotonic() - began
+
+    def record(self, where: dict, passed: bool, reason: str = "", **more: Any) -> dict:
+        row = {**where, "ok": passed, "reason": reason, **more}
+        self.outcome.candidates.append(row)
+        return row
+
+    def attempt(
+        self, job: Job, k: int, begin: Any, where: dict, phase: str = "stages"
+    ) -> Run | None:
+        """Run stage ``k`` of ``job`` from ``begin`` with the QP; its run when it passes
+        (ok and no tick under d_s), else None with the failure recorded."""
+        stage = job.config.stages[k]
+        where = {**where, "stage": stage.name}
+        began = time.monotonic()
+        try:
+            with self.phase(phase):
+                scenario, run, verdict = run_stage(
+                    job, k, begin, "qp", halt=True, solvers=self._solvers
+                )
+        except (ScenarioError, ConfigError, InputError) as exc:
+            self.record(where, False, str(exc))
+            return None
+        where["seconds"] = round(time.monotonic() - began, 3)
+        if verdict.ok and not verdict.below_safety:
+            self.record(where, True, clearance_m=float(run.clearance.min()))
+            return run
+        self.record(where, False, **self.why(scenario, run, verdict))
+        return None
+
+    def chain(
+        self, job: Job, q: np.ndarray, where: dict, noted: str | None = None
+    ) -> np.ndarray | None:
+        """Every stage of ``job`` in turn from ``q`` (:meth:`attempt`): where the last one
+        ended, or None at the first that fails (told to ``note`` as ``noted``'s)."""
+        for k in range(len(job.config.stages)):
+            run = self.attempt(job, k, Resume(q, ()), where)
+            if run is None:
+                if noted is not None:
+                    failed = self.outcome.candidates[-1]
+                    self.note(f"{noted}: {failed['stage']}: {failed['reason'][:100]}")
+                return None
+            q = run.q[-1]
+        return q
+
+    def why(self, scenario: Scenario, run: Run, verdict: Verdict) -> dict:
+        """A failed run's reason: the first problem, the nearest pair there and its
+        clearance (m), the joints at their limits, and the run's smallest clearance."""
+        problems = (
+            verdict.collisions
+            or verdict.limits
+            or verdict.unsolved
+            or verdict.tracking
+            or verdict.loads
+            or verdict.below_safety
+        )
+        tick = problems[0][0]
+        reason = verdict.first_problem()
+        if reason == "no problem":
+            reason = f"under d_s at tick {tick} (t = {problems[0][1]:.3f} s): {problems[0][2]}"
+        q = run.q[tick + 1]
+        key = ("qp", scenario.scene.digest(), scenario.ik_config.model_dump_json())
+        probe = self._solvers.get(key) or METHODS["qp"](
+            self.robot, scenario.scene, scenario.ik_config
+        )
+        report = probe.distances(q)
+        j = int(np.argmin(report.distance))
+        lower, upper = self.robot.limits.lower, self.robot.limits.upper
+        near = np.flatnonzero((q - lower < AT_LIMIT) | (upper - q < AT_LIMIT))
+        return {
+            "reason": reason,
+            "nearest": report.names[j],
+            "nearest_clearance_m": float(report.distance[j]),
+            "limiting_joints": [self.robot.joint_names[i] for i in near],
+            "clearance_m": float(run.clearance.min()),
+        }
+
+    # -- the search ---------------------------------------------------------------------
+
+    def takes(self, grip: Grip, roll: float, pose: np.ndarray) -> list[np.ndarray]:
+        """The take pose's configurations for ``grip`` at ``roll``, clear of the carry's
+        d_s (screened once). The seeds: the plant's home, the takes found before, and
+        the clear configurations of IK at the pulled-out pose from ``search.ik_seeds``
+        random ones; each converges through the scene (``reach_pose`` with ``avoid``) to
+        the pulled-out pose, then into the manway, onto ``pose`` or within
+        ``handover.slack`` of it (IK alone puts the arm into the bore's wall)."""
+        key = (grip.config.model_dump_json(), round(roll, 9))
+        if key not in self._takes:
+            search = self.config.search
+            rng = np.random.default_rng([search.seed, len(self._takes)])
+            lower, upper = self.robot.limits.lower, self.robot.limits.upper
+            scene = dataclasses.replace(self.plant, payload=grip.payload)
+            h = self.config.handover
+            pulled = along_axis(self.manway, pose, -h.pull_out)
+            randoms = [rng.uniform(lower, upper) for _ in range(search.ik_seeds)]
+            with self.phase("screening"):
+                free = reach_pose(self.robot, scene, self.ik, pulled, randoms)
+                seeds = [self.plant.home(self.robot.n), *self._found[-search.ik_seeds :]]
+                seeds += [r.q for r in free if r.clearance >= self.carry_ds]
+                found = reach_pose(
+                    self.robot,
+                    scene,
+                    self.ik,
+                    pose,
+                    seeds,
+                    avoid=True,
+                    via=(pulled,),
+                    accept=(h.slack, h.slack_angle),
+                )
+            keep = [r.q for r in found if r.clearance >= self.carry_ds]
+            self._takes[key] = keep[: search.configurations]
+            self._found += self._takes[key]
+        return self._takes[key]
+
+    def pick(
+        self, name: str, seats: dict, seated: list[str], last: np.ndarray | None, where: dict
+    ) -> Pick | None:
+        """The first candidate that installs segment ``name`` with ``seated`` in place,
+        from the last withdrawal's configuration ``last`` (None: the job's first, from
+        START), or None."""
+        config = self.config
+        ds = {"carry": self.carry_ds, "insert": config.safety.insert}
+        h = config.handover
+        for grip in self.grips[name]:
+            seat_tool = self.seat_tool(seats[name], grip)
+            pre = along_axis(self.nozzle, seat_tool, -config.seat.pre_seat)
+            for roll in rolls(h.rolls, h.only):
+                at = {**where, "segment": name, "grip": grip.name, "manway_roll_deg": _deg(roll)}
+                nominal = take_pose(self.manway, grip.payload, roll, h.depth)
+                fresh = (grip.config.model_dump_json(), round(roll, 9)) not in self._takes
+                configurations = self.takes(grip, roll, nominal)
+                if not configurations and fresh:
+                    self.record({**at, "stage": "IK"}, False, "no IK solution clear of d_s")
+                for c, q0 in enumerate(configurations):
+                    here = {**at, "configuration": c}
+                    take = self.fk(q0)  # within handover.slack of the nominal pose
+                    pulled = along_axis(self.manway, take, -h.pull_out)
+                    pull = self.path_stage(
+                        f"{name} take and pull out",
+                        name,
+                        [(h.frame, take, 0.0), (h.frame, pulled, config.times.pull_out)],
+                        holds=name,
+                        seated=[],
+                        safety_distance=ds["carry"],
+                    )
+                    started = self.pull_out(grip, roll, c, q0, pull, seats, last is None, here)
+                    if started is None:
+                        continue
+                    q0, q_take, q_pulled, pull_path = started
+                    for height in config.seat.approach:
+                        approach = along_axis(self.nozzle, pre, -height)
+                        tried = self.seat_side(
+                            name,
+                            grip,
+                            seats,
+                            seated,
+                            q_pulled,
+                            pulled,
+                            approach,
+                            pre,
+                            seat_tool,
+                            {**here, "approach_m": height},
+                        )
+                        if tried is None:
+                            continue
+                        stages, q_withdrawn = tried
+                        back = None
+                        if last is not None:
+                            back = self.transfer(
+                                f"{seated[-1]} return",
+                                seated[-1],
+                                last,
+                                q_take,
+                                seats,
+                                seated,
+                                None,
+                                {**here, "approach_m": height},
+                            )
+                            if back is None:
+                                continue
+                            stages = [back, *stages]
+                        stages.insert(1 if last is not None else 0, {**pull, "seated": seated})
+                        return Pick(
+                            name,
+                            grip,
+                            roll,
+                            height,
+                            stages,
+                            q_take,
+                            q_pulled,
+                            q_withdrawn,
+                            q0,
+                            take,
+                            pulled,
+                            pull_path,
+                            back if last is not None else None,
+                        )
+        return None
+
+    def pull_out(
+        self,
+        grip: Grip,
+        roll: float,
+        c: int,
+        q0: np.ndarray,
+        pull: dict,
+        seats: dict,
+        first: bool,
+        where: dict,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """The pull-out from ``q0`` (configuration ``c`` of the take of ``grip`` at
+        ``roll``; after START for the ``first``): the take's seed, the take and the
+        pulled-out configurations. Screened in the plant alone; cached."""
+        key = (grip.config.model_dump_json(), round(roll, 9), c, first)
+        if key not in self._pulls:
+            self._pulls[key] = None
+            name, rate = pull["segment"], self.config.search.rate_hz
+            job = self.job([pull], seats, {name: grip}, q0, rate)
+            try:
+                begin = job_start(job) if first else Resume(q0, ())
+            except ScenarioError as exc:
+                self.record({**where, "stage": "START"}, False, str(exc))
+                return None
+            run = self.attempt(job, 0, begin, where)
+            if run is not None:
+                ticks = len(run.q) - 1
+                steps = {ticks * i // PULL_VIAS for i in range(1, PULL_VIAS)}
+                steps |= {2**i for i in range(8) if 2**i < ticks // PULL_VIAS}  # near the take
+                path = [run.q[i].copy() for i in sorted(steps)]
+                self._pulls[key] = (q0, begin.q.copy(), run.q[-1].copy(), path)
+        return self._pulls[key]
+
+    def seat_side(
+        self, name, grip, seats, seated, q_pulled, pulled, approach, pre, seat_tool, where
+    ) -> tuple[list[dict], np.ndarray] | None:
+        """Carry, insert, release and withdraw at the screening rate from ``q_pulled``:
+        the stages and the configuration after the withdrawal, or None."""
+        config, h = self.config, self.config.handover
+        ds = {"carry": self.carry_ds, "insert": config.safety.insert}
+        times = config.times
+        stages = [
+            self.path_stage(
+                f"{name} carry",
+                name,
+                [
+                    (h.frame, pulled, 0.0),
+                    (config.seat.frame, approach, times.carry),
+                    (config.seat.frame, pre, times.approach),
+                ],
+                holds=name,
+                seated=seated,
+                safety_distance=ds["carry"],
+            ),
+            self.path_stage(
+                f"{name} insert",
+                name,
+                [(config.seat.frame, pre, 0.0), (config.seat.frame, seat_tool, times.insert)],
+                holds=name,
+                seated=seated,
+                safety_distance=ds["insert"],
+            ),
+            self.path_stage(
+                f"{name} release and withdraw",
+                name,
+                [(config.seat.frame, seat_tool, 0.0), (config.seat.frame, pre, times.release)],
+                seated=[*seated, name],
+                touches=name,
+                safety_distance=ds["insert"],
+            ),
+        ]
+        grips = {n: self.chosen.get(n) for n in seated} | {name: grip}
+        job = self.job(stages, seats, grips, q_pulled, config.search.rate_hz)
+        q = self.chain(job, q_pulled, where)
+        return None if q is None else (stages, q)
+
+    def transfer(self, name, segment, start, goal, seats, seated, holds, where) -> dict | None:
+        """A transfer stage from ``start`` to ``goal`` that plans and passes at the
+        screening rate (``transfer_seeds`` seeds tried), with its ``via``; or None."""
+        grips = {n: self.chosen[n] for n in seated if n in self.chosen}
+        if holds is not None:
+            grips[holds] = self.chosen[holds]
+        fields = {"seated": list(seated), "holds": holds, "safety_distance": self.carry_ds}
+        stage = self.transfer_stage(name, segment, goal, **fields)
+        for s in range(self.config.search.transfer_seeds):
+            job = self.job([stage], seats, grips, start, self.config.search.rate_hz, s)
+            run = self.attempt(
+                job, 0, Resume(start, ()), {**where, "transfer_seed": s}, "transfers"
+            )
+            if run is None:
+                self.note(f"{name}: {self.outcome.candidates[-1]['reason'][:120]}")
+            else:
+                planned = job.planned(0)
+                assert planned is not None
+                return {**stage, "via": [self.values(q) for q in planned[1:-1]]}
+        return None
+
+    def reverse(self, stage: dict, name: str, goal: np.ndarray) -> dict:
+        """A transfer stage of the install run backwards, renamed ``name`` (its segment
+        the name's first word): to ``goal``
+        (where the install's started), through its via in the reverse order, empty, in
+        the same scene (the removal is then where the install was)."""
+        fields = {k: v for k, v in stage.items() if k not in ("name", "transfer", "via")}
+        segment = name.split(" ")[0]
+        via = [*reversed(stage["via"])]
+        return {
+            "name": name,
+            **fields,
+            "segment": segment,
+            "transfer": self.values(goal),
+            "via": via,
+        }
+
+    @property
+    def chosen(self) -> dict[str, Grip]:
+        return self._chosen
+
+    def install(self, roll: float | None) -> list[Pick] | None:
+        """The install at the dam's ``roll``, segment by segment, or None."""
+        seats = self.seats(roll)
+        where = {"phase": "install", "seat_roll_deg": None if roll is None else _deg(roll)}
+        self._chosen: dict[str, Grip] = {}
+        picks: list[Pick] = []
+        for name in self.order:
+            self.note(f"seat roll {where['seat_roll_deg']} deg: {name}")
+            last = picks[-1].q_withdrawn if picks else None
+            pick = self.pick(name, seats, [p.segment for p in picks], last, where)
+            if pick is None:
+                self.note(f"seat roll {where['seat_roll_deg']} deg: no way to install {name}")
+                return None
+            self.note(
+                f"seat roll {where['seat_roll_deg']} deg: {name} by grip {pick.grip.name} "
+                f"from manway roll {_deg(pick.roll):g} deg, approach {pick.approach:g} m"
+            )
+            picks.append(pick)
+            self._chosen[name] = pick.grip
+        for target in (picks[-1].q_take, picks[0].q_take):  # where the crew last was, or first
+            park = self.transfer(
+                f"{picks[-1].segment} return",
+                picks[-1].segment,
+                picks[-1].q_withdrawn,
+                target,
+                seats,
+                self.order,
+                None,
+                {**where, "segment": "park"},
+            )
+            if park is not None:
+                picks[-1].stages.append(park)
+                self.park_stage = park
+                self.park = target
+                return picks
+        return None
+
+    def removal(self, picks: list[Pick], roll: float | None) -> list[dict] | None:
+        """The removal's stages, in the reverse order, passing at the screening rate."""
+        seats, config = self.seats(roll), self.config
+        s, ds = config.seat, (self.carry_ds, config.safety.insert)
+        where = {"phase": "removal", "seat_roll_deg": None if roll is None else _deg(roll)}
+        remaining = [p.segment for p in picks]
+        stages: list[dict] = []
+        grips = {p.segment: p.grip for p in picks}
+        first = picks[-1]
+        reach = self.reverse(self.park_stage, f"{first.segment} reach", first.q_withdrawn)
+        try:  # START, as the removal's run will make it, at the park pose
+            q = job_start(self.job([reach], seats, grips, self.park, config.search.rate_hz)).q
+        except ScenarioError as exc:
+            self.record({**where, "stage": "START"}, False, str(exc))
+            return None
+        for i in reversed(range(len(picks))):
+            pick = picks[i]
+            name, grip = pick.segment, pick.grip
+            seat_tool = self.seat_tool(seats[name], grip)
+            pre = along_axis(self.nozzle, seat_tool, -s.pre_seat)
+            rest = [n for n in remaining if n != name]
+            at = {**where, "segment": name, "grip": grip.name}
+            if i < len(picks) - 1:  # the install's transfer into the next take, reversed
+                arrival = picks[i + 1].arrival
+                assert arrival is not None
+                reach = self.reverse(arrival, f"{name} reach", pick.q_withdrawn)
+            if (
+                self.chain(
+                    self.job([reach], seats, grips, q, config.search.rate_hz), q, at, "removal"
+                )
+                is None
+            ):
+                return None
+            stages.append(reach)
+            local = [
+                self.path_stage(
+                    f"{name} approach and take",
+                    name,
+                    [(s.frame, pre, 0.0), (s.frame, seat_tool, config.times.insert)],
+                    seated=remaining,
+                    touches=name,
+                    safety_distance=ds[1],
+                ),
+                self.path_stage(
+                    f"{name} withdraw",
+                    name,
+                    [(s.frame, seat_tool, 0.0), (s.frame, pre, config.times.release)],
+                    holds=name,
+                    seated=rest,
+                    safety_distance=ds[1],
+                ),
+            ]
+            job = self.job(local, seats, grips, pick.q_withdrawn, config.search.rate_hz)
+            q = self.chain(job, pick.q_withdrawn, at, "removal")
+            if q is None:
+                return None
+            stages += local
+            out = self.transfer(f"{name} carry out", name, q, pick.q_pulled, seats, rest, name, at)
+            if out is None:
+                return None
+            stages.append(out)
+            done = self.into_manway(pick, seats, grips, rest, i == 0, at)
+            if done is None:
+                return None
+            local, q = done
+            stages += local
+            remaining = rest
+        return stages
+
+    def into_manway(
+        self, pick: Pick, seats: dict, grips: dict, rest: list[str], last: bool, at: dict
+    ) -> tuple[list[dict], np.ndarray] | None:
+        """The removal's hand-over of ``pick``'s segment from its pulled-out
+        configuration: the install's pull-out backwards (a transfer through its
+        configurations) to the take, or to the last of them with every joint 0.01 (rad or
+        m) inside its limits (a take on a limit cannot be reached at speed: the limit's
+        rows hold the last ticks back), or the tool's path into the manway; then, for the
+        ``last`` one out, the gripper backs out empty (through the pull-out's configurations
+        after a transfer, else along the axis). The stages and where they end."""
+        h, config = self.config.handover, self.config
+        lower, upper = self.robot.limits.lower, self.robot.limits.upper
+        inside = [
+            q for q in pick.pull_path if np.all(q - lower > 0.01) and np.all(upper - q > 0.01)
+        ]
+        fields = {"holds": pick.segment, "seated": rest, "safety_distance": self.carry_ds}
+        name = f"{pick.segment} into the manway"
+        options = []
+        for goal, via in ((pick.q_take, pick.pull_path), (inside[0] if inside else None, None)):
+            if goal is None:
+                continue
+            if via is None:
+                k = next(j for j, q in enumerate(pick.pull_path) if q is goal)
+                via = pick.pull_path[k + 1 :]
+            stage = self.transfer_stage(name, pick.segment, goal, **fields)
+            options.append((stage | {"via": [self.values(v) for v in reversed(via)]}, goal))
+        path = self.path_stage(
+            name,
+            pick.segment,
+            [(h.frame, pick.pulled, 0.0), (h.frame, pick.take, config.times.into_manway)],
+            **fields,
+        )
+        options.append((path, None))
+        for stage, goal in options:
+            local = [stage]
+            take = pick.take if goal is None else self.fk(goal)
+            if last and goal is not None:  # back out empty through the pull-out's configurations
+                k = next((j for j, q in enumerate(pick.pull_path) if q is goal), -1)
+                back = self.transfer_stage(
+                    f"{pick.segment} hand over",
+                    pick.segment,
+                    pick.q_pulled,
+                    seated=rest,
+                    safety_distance=self.carry_ds,
+                )
+                local.append(back | {"via": [self.values(v) for v in pick.pull_path[k + 1 :]]})
+            elif last:
+                pulled = along_axis(self.manway, take, -h.pull_out)
+                local.append(
+                    self.path_stage(
+                        f"{pick.segment} hand over",
+                        pick.segment,
+                        [(h.frame, take, 0.0), (h.frame, pulled, config.times.hand_over)],
+                        seated=rest,
+                        safety_distance=self.carry_ds,
+                    )
+                )
+            job = self.job(local, seats, grips, pick.q_pulled, config.search.rate_hz)
+            q = self.chain(job, pick.q_pulled, at, "removal")
+            if q is not None:
+                return local, q
+        return None
+
+    def verify(
+        self,
+        kind: str,
+        stages: list[dict],
+        seats: dict,
+        grips: dict,
+        q: np.ndarray,
+        roll: float | None,
+    ) -> bool:
+        """The job run at its rate by both methods; whether every stage passed, with no
+        tick under d_s and the same active set in every tick."""
+        job = self.job(stages, seats, grips, q, self.config.rate_hz)
+        where = {"phase": "verification", "job": kind}
+        where["seat_roll_deg"] = None if roll is None else _deg(roll)
+        self.note(f"verifying the {kind} at {self.config.rate_hz:g} Hz, both methods")
+        try:
+            with self.phase("verification"):
+                start, ran = run_job(job, ["qp", "working-set"], self.progress)
+        except (ScenarioError, ConfigError, InputError) as exc:
+            self.record(where, False, str(exc))
+            return False
+        summary = summarize_job(job, start, ran)
+        self.outcome.verified[kind] = summary
+        problems = []
+        if summary["stages_run"] != summary["stages_in_job"] or not summary["ok"]:
+            problems = [
+                f"{row['name']} ({m}): {f['first_problem']}"
+                for row in summary["stages"]
+                for m, f in row["methods"].items()
+                if not f["ok"]
+            ]
+        if summary["ticks_below_safety_distance"]:
+            problems.append(f"{summary['ticks_below_safety_distance']} ticks under d_s")
+        if summary.get("fraction_same_sets", 1.0) < 1.0:
+            problems.append(f"same active set in {100 * summary['fraction_same_sets']:.3f} %")
+        extra: dict = {}
+        for stage in ran:
+            for run, verdict in zip(stage.runs, stage.verdicts, strict=True):
+                if not extra and not (verdict.ok and not verdict.below_safety):
+                    assert stage.scenario is not None
+                    extra = {"stage": stage.config.name, **self.why(stage.scenario, run, verdict)}
+        self.record(where, not problems, **{**extra, "reason": "; ".join(problems)})
+        return not problems
+
+    def run(self) -> Outcome:
+        """Search, then verify; the outcome (see the module docstring)."""
+        outcome = self.outcome
+        for name in self.order:
+            size = sorted(self.grips[name][0].payload.size)  # its section: the two least
+            reason = section_fit(name, (size[1], size[0]), self.manway_bore, self.carry_ds)
+            if reason is not None:
+                where = {"phase": "screening", "segment": name, "stage": "manway"}
+                outcome.blocked = self.record(where, False, reason)
+                return outcome
+        seat_rolls: list[float | None] = [None]
+        if self.dam:
+            seat_rolls = list(rolls(self.config.seat.rolls, self.config.seat.only))
+        verifications = 0
+        for roll in seat_rolls:
+            seats = self.seats(roll)
+            home = self.plant.home(self.robot.n)
+            check = self.transfer_stage("seats", self.order[0], home, seated=self.order)
+            try:
+                self.job([check], seats, {n: g[0] for n, g in self.grips.items()}, home, 1.0)
+            except ConfigError as exc:
+                self.record(
+                    {"phase": "install", "seat_roll_deg": _deg(roll), "stage": "seat"},
+                    False,
+                    str(exc),
+                )
+                continue
+            picks = self.install(roll)
+            if picks is None:
+                continue
+            removal = self.removal(picks, roll)
+            if removal is None:
+                continue
+            grips = {p.segment: p.grip for p in picks}
+            install = [stage for p in picks for stage in p.stages]
+            verifications += 1
+            good = self.verify("install", install, seats, grips, picks[0].seed, roll)
+            good = good and self.verify("remove", removal, seats, grips, self.park, roll)
+            if good:
+                outcome.ok = True
+                outcome.install = self.job_file(install, seats, grips, picks[0].seed)
+                outcome.remove = self.job_file(removal, seats, grips, self.park)
+                outcome.payloads = {
+                    f"payload_{n}.yaml": g.config.model_copy(update={"name": f"{n}_{g.name}"})
+                    for n, g in grips.items()
+                }
+                outcome.choice = {
+                    "seat_roll_deg": None if roll is None else _deg(roll),
+                    "segments": {
+                        p.segment: {
+                            "grip": p.grip.name,
+                            "manway_roll_deg": _deg(p.roll),
+                            "approach_m": p.approach,
+                        }
+                        for p in picks
+                    },
+                }
+                return outcome
+            if verifications >= self.config.search.verifications:
+                break
+        outcome.blocked = furthest(outcome.candidates, self.order)
+        return outcome
+
+    def job_file(self, stages: list[dict], seats: dict, grips: dict, q: np.ndarray) -> dict:
+        """A job file's content: its stages at the job's rate, validated."""
+        job = self.job(stages, seats, grips, q, self.config.rate_hz)
+        return job.config.model_dump(mode="json", exclude_defaults=False)
+
+
+def furthest(candidates: list[dict], order: list[str]) -> dict | None:
+    """The failed candidate that got furthest: of the latest phase, then of the latest
+    segment in the install ``order`` (the removal's: the earliest), the one with the
+    largest clearance."""
+    phases = {"screening": 0, "install": 1, "removal": 2, "verification": 3}
+    failed = [c for c in candidates if not c["ok"]]
+    if not failed:
+        return None
+
+    def reached(c: dict) -> int:
+        k = order.index(c["segment"]) if c.get("segment") in order else len(order)
+        return -k if c.get("phase") == "removal" else k
+
+    return max(
+        failed,
+        key=lambda c: (phases.get(c.get("phase"), 0), reached(c), c.get("clearance_m", -math.inf)),
+    )
+
+
+def rolls(count: int, only: tuple[float, ...] | None) -> list[float]:
+    """The rolls tried (rad): ``only``, else ``count`` equal steps from 0."""
+    return list(only) if only is not None else [2 * math.pi * k / count for k in range(count)]
+
+
+def _stage_fields(fields: dict) -> dict:
+    return {k: v for k, v in fields.items() if v is not None and v != []} | (
+        {"seated": list(fields.get("seated") or [])}
+    )
+
+
+def _r9(value: float) -> float:
+    return round(float(value), 9)
+
+
+def _deg(angle: float) -> float:
+    return round(math.degrees(angle), 6)

@@ -1,0 +1,192 @@
+"""`dampath plan`: PLAN.yaml checked at the edge, the hand-over and seat poses against their
+definitions (an independent computation on the payload's corners), the grips on a cut plate,
+the infeasible answer for a manway too small, and a transfer's given `via` followed as given.
+The whole plan of a preset is in tests/test_plan_slow.py."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+import yaml
+
+from conftest import CONFIGS
+from dampath.cli import main
+from dampath.config import load, read_yaml, validate
+from dampath.dam import cut_dam
+from dampath.errors import ConfigError
+from dampath.job import Job, JobConfig
+from dampath.plan import PlanConfig, along_axis, grip_payload, in_frame, take_pose, tool_at
+from dampath.planning import Planning
+from dampath.scene import pose_from_xyz_rpy
+
+PLAN = CONFIGS / "plans" / "westinghouse_51.yaml"
+
+
+def plan_file(tmp_path, **changes) -> object:
+    """The Westinghouse plan with ``changes`` (a dotted key -> value), written beside a copy
+    of the files it names."""
+    data = read_yaml(PLAN)
+    data["scene"] = str(CONFIGS / "plants" / "westinghouse_51.yaml")
+    data["ik"] = str(CONFIGS / "ik.yaml")
+    for key, value in changes.items():
+        where = data
+        *path, last = key.split(".")
+        for part in path:
+            where = where.setdefault(part, {})
+        where[last] = value
+    path = tmp_path / "plan.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+@pytest.mark.parametrize(
+    ("key", "value", "field"),
+    [
+        ("dam.cut.segments", 12, "dam.cut.segments"),
+        ("seat.rolls", 0, "seat.rolls"),
+        ("handover.depth", -0.1, "handover.depth"),
+        ("grip.grips", ["c"], "grip.grips"),
+        ("times.insert", 0, "times.insert"),
+        ("search.verifications", 9, "search.verifications"),
+        ("safety.insert", 2.0, "safety.insert"),
+    ],
+)
+def test_a_bad_plan_field_is_one_line_naming_it(tmp_path, key, value, field):
+    with pytest.raises(ConfigError) as caught:
+        load(PlanConfig, plan_file(tmp_path, **{key: value}))
+    message = str(caught.value)
+    assert field in message and "\n" not in message
+
+
+def test_a_dam_is_cut_or_given_not_both(tmp_path):
+    segments = {"side_1": {"payloads": ["a.yaml"], "xyz": [0, 0, 0.3]}}
+    with pytest.raises(ConfigError, match="dam: give cut or segments"):
+        load(PlanConfig, plan_file(tmp_path, **{"dam.segments": segments}))
+
+
+def test_grips_hold_the_plate_by_its_face_from_each_end():
+    """Grip b of the Westinghouse side plate is the shipped dam_side_b.yaml's grip to 1 cm:
+    0.14 m from the +x end, in the middle of the width there, the face 0.02 m from the
+    tool; a is its mirror."""
+    side = cut_dam(0.787, 3)[0]
+    b, a = (grip_payload(side, g, load(PlanConfig, PLAN).grip) for g in ("b", "a"))
+    shipped = yaml.safe_load((CONFIGS / "dam_side_b.yaml").read_text())
+    assert np.allclose(b.xyz, shipped["xyz"], atol=0.01)
+    assert b.xyz[0] == pytest.approx(-(side.outline[:, 0].max() - 0.14), abs=1e-6)
+    assert a.xyz[0] == pytest.approx(-b.xyz[0])
+    assert b.xyz[2] == pytest.approx(0.02 + 0.025)
+    assert b.mass == pytest.approx(side.mass, abs=1e-3)
+
+
+def test_the_take_pose_holds_the_plate_lengthwise_in_the_bore_its_end_at_depth():
+    """On the plate's corners, in the manway's frame: the far end at the depth, the
+    section's box centred on the axis, the tool's z at the roll; the pulled-out pose
+    0.45 m back along the axis."""
+    side = cut_dam(0.787, 3)[0]
+    manway = pose_from_xyz_rpy((0.3, -0.9, -0.5), (0.4, -1.1, 0.2))
+    for grip in ("a", "b"):
+        payload = grip_payload(side, grip, load(PlanConfig, PLAN).grip).to_payload()
+        for roll in (0.0, 2.0, 4.5):
+            take = take_pose(manway, payload, roll, 0.4)
+            corners = payload.solid(take @ payload.placement).vertices
+            local = (corners - manway[:3, 3]) @ manway[:3, :3]
+            assert local[:, 2].max() == pytest.approx(0.4)
+            assert np.allclose((local[:, :2].min(0) + local[:, :2].max(0)) / 2, 0, atol=1e-9)
+            assert np.ptp(local[:, 2]) == pytest.approx(side.length)  # lengthwise
+            z = np.linalg.inv(manway)[:3, :3] @ take[:3, 2]
+            assert math.atan2(z[1], z[0]) % (2 * math.pi) == pytest.approx(roll)
+            pulled = along_axis(manway, take, -0.45)
+            assert np.allclose(
+                np.linalg.inv(manway) @ pulled @ np.linalg.inv(take) @ manway,
+                pose_from_xyz_rpy((0, 0, -0.45), (0, 0, 0)),
+            )
+
+
+def test_the_seated_tool_puts_the_plate_on_its_seat_and_round_trips_its_frame():
+    payload = grip_payload(cut_dam(0.787, 3)[1], "b", load(PlanConfig, PLAN).grip).to_payload()
+    seat = pose_from_xyz_rpy((0.01, -0.02, 0.303), (math.pi / 2, 0.0, 1.8))
+    tool = tool_at(seat, payload)
+    assert np.allclose(tool @ payload.placement, seat)
+    frame = pose_from_xyz_rpy((1.0, 0.2, -0.3), (0.1, 0.2, 0.3))
+    xyz, rpy = in_frame(frame, frame @ tool)
+    assert np.allclose(pose_from_xyz_rpy(xyz, rpy), tool, atol=1e-8)
+
+
+def test_a_manway_too_small_for_the_segment_is_an_answer_exit_1(tmp_path, capsys):
+    """No search: the manway's 0.25 m bore cannot pass the side plate's 0.263 m section;
+    exit 1, no job written, plan.json and report.md name the segment and the reason."""
+    path = plan_file(tmp_path, **{"handover.bore_diameter": 0.25})
+    out = tmp_path / "out"
+    code = main(["plan", str(path), "--out", str(out), "--quiet"])
+    captured = capsys.readouterr()
+    assert code == 1 and "infeasible" in captured.out
+    assert not (out / "install.yaml").exists() and not (out / "remove.yaml").exists()
+    record = json.loads((out / "plan.json").read_text())
+    assert record["ok"] is False
+    assert record["blocked"]["segment"] == "side_1" and record["blocked"]["stage"] == "manway"
+    assert "0.250 m bore" in record["blocked"]["reason"]
+    assert "manway's 0.250 m bore" in (out / "report.md").read_text()
+
+
+def test_a_plan_names_the_field_a_plant_does_not_give(tmp_path):
+    """A plant of boxes has no manway frame and no bores: each is one line naming the field."""
+    path = plan_file(tmp_path, scene=str(CONFIGS / "table_shelf.yaml"))
+    with pytest.raises(ConfigError, match="field 'handover.frame': frame 'manway'"):
+        Planning(load(PlanConfig, path), path)
+    frames = {"handover.frame": "table/top", "seat.frame": "shelf/top"}
+    path = plan_file(tmp_path, scene=str(CONFIGS / "table_shelf.yaml"), **frames)
+    with pytest.raises(ConfigError, match="field 'handover.bore_diameter'"):
+        Planning(load(PlanConfig, path), path)
+
+
+def job_with_via(via):
+    data = read_yaml(CONFIGS / "install_dam.yaml")
+    stage = next(s for s in data["stages"] if "transfer" in s)
+    stage["via"] = via
+    return validate(JobConfig, data, "job")
+
+
+def test_a_via_needs_as_many_values_as_the_transfer():
+    with pytest.raises(ConfigError, match="every via needs 8 values"):
+        job_with_via([[0.0] * 7])
+
+
+def test_a_transfer_with_via_follows_them_and_plans_nothing(monkeypatch):
+    """The given via configurations are the transfer's path: OMPL is not called."""
+    import dampath.job
+
+    def no_planner(*args, **kwargs):
+        raise AssertionError("planned")
+
+    monkeypatch.setattr(dampath.job, "Planner", no_planner)
+    data = read_yaml(CONFIGS / "install_dam.yaml")
+    k = next(i for i, s in enumerate(data["stages"]) if "transfer" in s)
+    goal = np.array(data["stages"][k]["transfer"])
+    middle = (goal + np.array(data["start"]["seed"])) / 2
+    data["stages"][k]["via"] = [middle.tolist()]
+    job = Job(validate(JobConfig, data, "job"), CONFIGS / "install_dam.yaml")
+    q = np.array(data["start"]["seed"])
+    job.scenario(k, q)
+    assert [p.tolist() for p in job.planned(k)] == [q.tolist(), middle.tolist(), goal.tolist()]
+
+
+def test_what_blocked_is_the_candidate_that_got_furthest():
+    """Of the failures, the latest phase, then the latest segment of the install (the
+    earliest of the removal), then the largest clearance."""
+    from dampath.planning import furthest
+
+    order = ["side_1", "side_2", "centre"]
+    rows = [
+        {"phase": "install", "segment": "side_1", "ok": False, "clearance_m": 0.05},
+        {"phase": "install", "segment": "side_2", "ok": False, "clearance_m": 0.01},
+        {"phase": "install", "segment": "side_2", "ok": False, "clearance_m": 0.02},
+        {"phase": "install", "segment": "centre", "ok": True, "clearance_m": 0.03},
+    ]
+    assert furthest(rows, order) is rows[2]
+    rows.append({"phase": "removal", "segment": "centre", "ok": False, "clearance_m": 0.0})
+    rows.append({"phase": "removal", "segment": "side_2", "ok": False, "clearance_m": 0.0})
+    assert furthest(rows, order) is rows[-1]
+    assert furthest([r for r in rows if r["ok"]], order) is None
