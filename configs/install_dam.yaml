@@ -1,5 +1,5 @@
 # The whole nozzle-dam job: install the three segments of the dam (configs/dam_centre.yaml:
-# a centre strip and two D-shaped sides) in the Westinghouse preset's hot-leg nozzle, in a
+# a centre strip and two D-shaped sides) in the Westinghouse preset's outlet nozzle, in a
 # crew's order: the two sides, then the centre between them. For each segment: take it at the
 # manway (the crew hands it in, lengthwise), carry it to the pre-seat pose in front of the
 # seat, insert it (the last 0.133 m at d_s = 1 mm: the seal's gap to the bore is 5 mm),

@@ -1,5 +1,6 @@
-# A Westinghouse-type channel head (Model 51 class), hot-leg plenum, with the KAEROT on its
-# tube-sheet anchor. SI units: metres and radians. World frame: origin at the bowl centre on
+# A Westinghouse-type channel head (Model 51 class), outlet plenum (the cold side: its nozzle
+# meets the crossover leg to the pump), with the KAEROT on its tube-sheet anchor. SI units:
+# metres and radians. World frame: origin at the bowl centre on
 # the lower face of the tube sheet, z up, x into the working plenum (the divider plate lies in
 # the y-z plane). Every value names its source; "ESTIMATE" marks one no public source gives,
 # with the range believed and why. docs/plants.md holds the table and the sources in full.
@@ -48,11 +49,13 @@ geometry:
     elevation: -0.436         # ESTIMATE: 25 deg below the tube sheet (public range not found)
     wall_thickness: 0.30      # the modelled ring of wall around the bore
 
-  nozzle:                     # the primary (hot-leg) nozzle: frusto-conical, then cylindrical
+  nozzle:                     # the primary outlet nozzle: frusto-conical, then cylindrical
                               # (EP 0488639 A1, [0002]: "a frusto-conical portion and a
                               # cylindrical portion")
-    bore_diameter: 0.787      # ESTIMATE 0.737 to 0.787 m (29 to 31 in): Westinghouse hot leg
-                              # 29 in, crossover leg 31 in inside diameter
+    bore_diameter: 0.787      # 31 in, the crossover leg's inside diameter (NRC HRTD Westinghouse
+                              # Technology Systems Manual 3.2.3.1, ML11223A213: hot leg 29 in,
+                              # cold leg 27.5 in, crossover 31 in); ESTIMATE: the nozzle's bore
+                              # taken as its pipe's. The inlet plenum's is the 29 in hot leg's
     length: 0.70              # ESTIMATE 0.5 to 0.9 m, mouth to safe end
     azimuth: 0.349            # ESTIMATE: 20 deg about z from +x
     elevation: -0.785         # ESTIMATE: 45 deg below the tube sheet (40 to 50 deg)
