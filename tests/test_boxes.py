@@ -54,10 +54,38 @@ def test_rotated_box_distance(tmp_path):
     assert report.distance[report.names.index("probe/table")] == pytest.approx(expected, abs=1e-9)
 
 
+def test_a_named_frame_is_where_its_xyz_and_rpy_put_it(tmp_path):
+    """A frame of ``frames`` (a slot's axis, say): its pose is RotZ(yaw) RotY(pitch)
+    RotX(roll) at xyz, built here from the three rotations by hand."""
+
+    def name(data):
+        data["geometry"]["frames"] = {"slot": {"xyz": [0.5, 0.1, 0.6], "rpy": [0.3, -0.2, 1.1]}}
+
+    frame = load_scene(write_scene(tmp_path, name, "table_shelf.yaml")).frame("slot")
+
+    def turn(axis, a):
+        c, s = np.cos(a), np.sin(a)
+        i, j = [k for k in range(3) if k != axis]
+        m = np.eye(3)
+        m[i, i], m[i, j], m[j, i], m[j, j] = c, -s, s, c
+        return m if axis != 1 else m.T  # about y the signs of the off-diagonal swap
+
+    expected = turn(2, 1.1) @ turn(1, -0.2) @ turn(0, 0.3)
+    assert np.allclose(frame[:3, :3], expected) and np.allclose(frame[:3, 3], [0.5, 0.1, 0.6])
+
+
 @pytest.mark.parametrize(
     ("mutate", "message"),
     [
         (lambda d: d["geometry"].update(boxes={}), "field 'geometry.boxes'"),
+        (
+            lambda d: d["geometry"].update(frames={"table/top": {"xyz": [0, 0, 0]}}),
+            "frames: 'table/top' is already a box's frame",
+        ),
+        (
+            lambda d: d["geometry"].update(frames={"slot": {"xyz": [0, 0]}}),
+            "field 'geometry.frames.slot.xyz.2'",
+        ),
         (
             lambda d: d["geometry"]["workspace"].update(low=[0, 0, 2.0]),
             r"low \[0.0, 0.0, 2.0\] must be below high",

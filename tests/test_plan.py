@@ -190,3 +190,29 @@ def test_what_blocked_is_the_candidate_that_got_furthest():
     rows.append({"phase": "removal", "segment": "side_2", "ok": False, "clearance_m": 0.0})
     assert furthest(rows, order) is rows[-1]
     assert furthest([r for r in rows if r["ok"]], order) is None
+
+
+def test_both_verifications_run_at_once_and_their_records_come_back(tmp_path, monkeypatch):
+    """The removal's verification runs in a forked process beside the install's (two
+    cores or more): its summary and its record come back, the answer is both's."""
+    import os
+
+    path = plan_file(tmp_path)
+    planning = Planning(load(PlanConfig, path), path)
+
+    def verify(self, kind, *args):
+        self.outcome.verified[kind] = {"kind": kind, "pid": os.getpid()}
+        self.record({"phase": "verification", "job": kind, "pid": os.getpid()}, kind != "remove")
+        return kind != "remove"
+
+    monkeypatch.setattr(Planning, "verify", verify)
+    assert planning.verify_both({"install": (), "remove": ()}) is False
+    rows = planning.outcome.candidates
+    assert [r["job"] for r in rows] == ["install", "remove"]
+    assert set(planning.outcome.verified) == {"install", "remove"}
+    if len(os.sched_getaffinity(0)) >= 2:
+        assert rows[0]["pid"] == os.getpid() != rows[1]["pid"]
+    monkeypatch.setattr(os, "sched_getaffinity", lambda pid: {0})
+    planning.outcome.candidates.clear()
+    assert planning.verify_both({"install": (), "remove": ()}) is False
+    assert {r["pid"] for r in planning.outcome.candidates} == {os.getpid()}

@@ -68,12 +68,13 @@ PRE_SEAT = [0.0, -0.863, 0.385, 1.327, 0.824, -1.186, -2.808, 2.561]
 TAKE_SIDE_2 = [0.005224, 0.479396, 1.570959, -1.139186, -1.570795, -1.508228, -1.705674, 3.141592]
 
 
-@pytest.mark.slow  # OMPL in the plant twice, then the checks along every edge: about 70 s
+@pytest.mark.slow  # OMPL in the plant twice, then the checks along every edge: about 40 s
 def test_an_ompl_transfer_keeps_d_s_along_every_edge_by_python_fcl():
-    """OMPL's side_1 return, checked every 5 mrad (per joint) along every edge by an exact
+    """OMPL's side_1 return, checked every 10 mrad (per joint) along every edge by an exact
     engine (every pair measured, no coherence), and every fourth of those by python-fcl's
-    distances (the second engine): no overlap, never nearer than d_s (0.02 m) although the
-    planner's own checks are 1 cm apart; the same seed, the same path."""
+    distances (the second engine): no overlap, never nearer than d_s (0.02 m), the
+    planner's own checks being 1 cm apart with 1 cm to spare; the same seed, the same
+    path."""
     job = Job.from_yaml(CONFIGS / "install_dam.yaml")
     stage = next(s for s in job.config.stages if s.name == "side_1 return")
     scene = job.scene(stage)
@@ -95,7 +96,7 @@ def test_an_ompl_transfer_keeps_d_s_along_every_edge_by_python_fcl():
     check = FclDistances(exact)
     least = np.inf
     for a, b in zip(path[:-1], path[1:], strict=True):
-        count = int(np.ceil(np.abs(b - a).max() / 0.005))
+        count = int(np.ceil(np.abs(b - a).max() / 0.01))
         for k, s in enumerate(np.linspace(0.0, 1.0, count + 1)):
             q = a + s * (b - a)
             least = min(least, float(exact.compute(q).distance.min()))

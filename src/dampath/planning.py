@@ -21,13 +21,17 @@ else the first's), where the removal starts. The removal is the
 reverse, its transfers to the install's withdrawal and pulled-out configurations; it runs
 at the screening rate as a whole job. Then both jobs, their transfers fixed (``via``), are
 verified at the job's rate with both methods: every stage run, ok, no tick under d_s, 100 %
-the same active set. Every candidate is recorded with why it failed.
+the same active set. The two verifications run at once where the machine has two cores or
+more (the removal's in a forked process, ``verify_both``). Every candidate is recorded with
+why it failed.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
+import multiprocessing
+import os
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -816,6 +820,30 @@ class Planning:
         self.record(where, not problems, **{**extra, "reason": "; ".join(problems)})
         return not problems
 
+    def verify_both(self, jobs: dict[str, tuple]) -> bool:
+        """``verify`` each of ``jobs`` (kind -> its arguments); whether both passed. With
+        two cores or more the second runs in a forked copy of this process at the same
+        time, its summary and its record brought back; else one after the other."""
+        (first, first_args), (second, second_args) = jobs.items()
+        if len(os.sched_getaffinity(0)) < 2:
+            good = self.verify(first, *first_args)
+            return good and self.verify(second, *second_args)
+        global _FORKED
+        _FORKED = (self, second, second_args)
+        before, began = self.outcome.phases["verification"], time.monotonic()
+        try:
+            with multiprocessing.get_context("fork").Pool(1) as pool:
+                later = pool.apply_async(_verify_forked)
+                good = self.verify(first, *first_args)
+                passed, summary, row = later.get()
+        finally:
+            _FORKED = None
+        if summary is not None:
+            self.outcome.verified[second] = summary
+        self.outcome.candidates.append(row)
+        self.outcome.phases["verification"] = before + time.monotonic() - began
+        return good and passed
+
     def run(self) -> Outcome:
         """Search, then verify; the outcome (see the module docstring)."""
         outcome = self.outcome
@@ -852,8 +880,12 @@ class Planning:
             grips = {p.segment: p.grip for p in picks}
             install = [stage for p in picks for stage in p.stages]
             verifications += 1
-            good = self.verify("install", install, seats, grips, picks[0].seed, roll)
-            good = good and self.verify("remove", removal, seats, grips, self.park, roll)
+            good = self.verify_both(
+                {
+                    "install": (install, seats, grips, picks[0].seed, roll),
+                    "remove": (removal, seats, grips, self.park, roll),
+                }
+            )
             if good:
                 outcome.ok = True
                 outcome.install = self.job_file(install, seats, grips, picks[0].seed)
@@ -883,6 +915,21 @@ class Planning:
         """A job file's content: its stages at the job's rate, validated."""
         job = self.job(stages, seats, grips, q, self.config.rate_hz)
         return job.config.model_dump(mode="json", exclude_defaults=False)
+
+
+#: What the forked verification runs: (the planning, the kind, the arguments).
+_FORKED: tuple | None = None
+
+
+def _verify_forked() -> tuple[bool, dict | None, dict]:
+    """In the forked process: ``verify`` the job of ``_FORKED``; whether it passed, its
+    summary and its record (plain values, sent to the parent)."""
+    assert _FORKED is not None
+    planning, kind, args = _FORKED
+    planning.progress = None  # one process draws the progress
+    planning.note = lambda text: None
+    passed = planning.verify(kind, *args)
+    return passed, planning.outcome.verified.get(kind), planning.outcome.candidates[-1]
 
 
 def furthest(candidates: list[dict], order: list[str]) -> dict | None:
