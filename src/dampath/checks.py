@@ -22,6 +22,9 @@ LIMIT_TOLERANCE = 1e-9
 #: A tick counts as nearer than d_s by more than this (m): the dampers hold d_s to the
 #: solvers' precision, so a tick below it by more is a margin lost, not rounding.
 SAFETY_TOLERANCE = 1e-6
+#: A joint counts as inside the tick's margin from its limits (``joint_limits.margin_rad``
+#: and ``margin_m``) by more than this (rad or m): the limit rows hold it to this.
+MARGIN_TOLERANCE = 1e-6
 
 
 @dataclass(frozen=True)
@@ -29,8 +32,10 @@ class Verdict:
     """What went wrong in a run, if anything: each list holds (tick, time s, what). The
     loads' peaks over the run: ``torque_share`` by joint, the largest |tau_j| / its limit,
     ``anchor_moment`` (N m) the largest |M| about the anchor (0 without one). The ticks
-    nearer than the run's d_s (``below_safety``, by more than ``SAFETY_TOLERANCE``) are
-    reported, not failures: a plan requires none, a run may recover into its margin."""
+    nearer than the run's d_s (``below_safety``, by more than ``SAFETY_TOLERANCE``) and
+    those with a joint inside the tick's margin from its limits but not past them
+    (``inside_margin``, by more than ``MARGIN_TOLERANCE``) are reported, not failures: a
+    plan requires none, a run may recover into its margin."""
 
     tracking: list[tuple[int, float, str]]
     limits: list[tuple[int, float, str]]
@@ -38,6 +43,7 @@ class Verdict:
     unsolved: list[tuple[int, float, str]]
     loads: list[tuple[int, float, str]] = field(default_factory=list)
     below_safety: list[tuple[int, float, str]] = field(default_factory=list)
+    inside_margin: list[tuple[int, float, str]] = field(default_factory=list)
     torque_share: dict[str, float] = field(default_factory=dict)
     anchor_moment: float = 0.0
 
@@ -67,7 +73,10 @@ def judge(run: Run, robot: Robot, scenario: Scenario) -> Verdict:
     tol = scenario.config.tolerances
     margin = max(LIMIT_TOLERANCE, ROW_TOLERANCE.get(run.backend, 0.0) * scenario.dt)
     lo, hi = robot.limits.lower - margin, robot.limits.upper + margin
-    tracking, limits, collisions, unsolved, below = [], [], [], [], []
+    kept = scenario.ik_config.joint_limits
+    kept_margin = robot.by_kind(kept.margin_rad, kept.margin_m) - MARGIN_TOLERANCE
+    inner_lo, inner_hi = robot.limits.lower + kept_margin, robot.limits.upper - kept_margin
+    tracking, limits, collisions, unsolved, below, inside = [], [], [], [], [], []
     floor = scenario.ik_config.distances.safety_distance - SAFETY_TOLERANCE
     for k, t in enumerate(run.times):
         q = run.q[k + 1]
@@ -75,6 +84,11 @@ def judge(run: Run, robot: Robot, scenario: Scenario) -> Verdict:
         if outside.size:
             names = ", ".join(robot.joint_names[j] for j in outside)
             limits.append((k, float(t), f"{names} past its limit"))
+        elif ((q < inner_lo) | (q > inner_hi)).any():
+            names = ", ".join(
+                robot.joint_names[j] for j in np.flatnonzero((q < inner_lo) | (q > inner_hi))
+            )
+            inside.append((k, float(t), f"{names} inside the margin from its limit"))
         if run.clearance[k] < 0.0:
             collisions.append((k, float(t), f"penetration {-run.clearance[k]:.4f} m"))
         elif run.clearance[k] < floor:
@@ -99,4 +113,4 @@ def judge(run: Run, robot: Robot, scenario: Scenario) -> Verdict:
     over.sort()
     peak = dict(zip(robot.joint_names, map(float, share.max(axis=0)), strict=True))
     anchor = float(moment.max()) if len(moment) else 0.0
-    return Verdict(tracking, limits, collisions, unsolved, over, below, peak, anchor)
+    return Verdict(tracking, limits, collisions, unsolved, over, below, inside, peak, anchor)

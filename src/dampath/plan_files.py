@@ -132,6 +132,7 @@ def figures(summary: dict) -> dict:
         "unsolved_ticks",
         "loads_over_limits",
         "ticks_below_safety_distance",
+        "ticks_inside_joint_margin",
         "fraction_same_sets",
         "max_anchor_moment_N_m",
         "max_torque_share",
@@ -163,8 +164,8 @@ def report(planning: Planning, outcome: Outcome) -> str:
         lines += [
             "",
             "| job | ticks | smallest clearance (mm) | limits / collisions / unsolved / loads "
-            "| ticks under d_s | same active set |",
-            "|---|---|---|---|---|---|",
+            "| ticks under d_s | inside the joints' margin | same active set |",
+            "|---|---|---|---|---|---|---|",
         ]
         for kind, s in outcome.verified.items():
             f = figures(s)
@@ -173,6 +174,7 @@ def report(planning: Planning, outcome: Outcome) -> str:
                 f"| {kind} | {f['ticks']} | {1e3 * f['min_clearance_m']:.2f} | "
                 f"{f['joint_limit_violations']} / {f['collisions']} / {f['unsolved_ticks']} / "
                 f"{f['loads_over_limits']} | {f['ticks_below_safety_distance']} | "
+                f"{f['ticks_inside_joint_margin']} | "
                 f"{'-' if same is None else f'{100 * same:.2f} %'} |"
             )
     else:

@@ -315,7 +315,7 @@ class Planning:
             self.record(where, False, str(exc))
             return None
         where["seconds"] = round(time.monotonic() - began, 3)
-        if verdict.ok and not verdict.below_safety:
+        if verdict.ok and not (verdict.below_safety or verdict.inside_margin):
             self.record(where, True, clearance_m=float(run.clearance.min()))
             return run
         self.record(where, False, **self.why(scenario, run, verdict))
@@ -338,7 +338,8 @@ class Planning:
 
     def why(self, scenario: Scenario, run: Run, verdict: Verdict) -> dict:
         """A failed run's reason: the first problem, the nearest pair there and its
-        clearance (m), the joints at their limits, and the run's smallest clearance."""
+        clearance (m), the joints at their limits (less the tick's margin), and the run's
+        smallest clearance."""
         problems = (
             verdict.collisions
             or verdict.limits
@@ -346,11 +347,13 @@ class Planning:
             or verdict.tracking
             or verdict.loads
             or verdict.below_safety
+            or verdict.inside_margin
         )
         tick = problems[0][0]
         reason = verdict.first_problem()
         if reason == "no problem":
-            reason = f"under d_s at tick {tick} (t = {problems[0][1]:.3f} s): {problems[0][2]}"
+            what = "under d_s" if verdict.below_safety else "inside the joints' margin"
+            reason = f"{what} at tick {tick} (t = {problems[0][1]:.3f} s): {problems[0][2]}"
         q = run.q[tick + 1]
         key = ("qp", scenario.scene.digest(), scenario.ik_config.model_dump_json())
         probe = self._solvers.get(key) or METHODS["qp"](
@@ -358,7 +361,9 @@ class Planning:
         )
         report = probe.distances(q)
         j = int(np.argmin(report.distance))
-        lower, upper = self.robot.limits.lower, self.robot.limits.upper
+        tick_limits = scenario.ik_config.joint_limits  # the tick keeps its margin inside them
+        margin = self.robot.by_kind(tick_limits.margin_rad, tick_limits.margin_m)
+        lower, upper = self.robot.limits.lower + margin, self.robot.limits.upper - margin
         near = np.flatnonzero((q - lower < AT_LIMIT) | (upper - q < AT_LIMIT))
         return {
             "reason": reason,
@@ -809,12 +814,18 @@ class Planning:
             ]
         if summary["ticks_below_safety_distance"]:
             problems.append(f"{summary['ticks_below_safety_distance']} ticks under d_s")
+        if summary["ticks_inside_joint_margin"]:
+            problems.append(
+                f"{summary['ticks_inside_joint_margin']} ticks inside the joints' margin"
+            )
         if summary.get("fraction_same_sets", 1.0) < 1.0:
             problems.append(f"same active set in {100 * summary['fraction_same_sets']:.3f} %")
         extra: dict = {}
         for stage in ran:
             for run, verdict in zip(stage.runs, stage.verdicts, strict=True):
-                if not extra and not (verdict.ok and not verdict.below_safety):
+                if not extra and not (
+                    verdict.ok and not (verdict.below_safety or verdict.inside_margin)
+                ):
                     assert stage.scenario is not None
                     extra = {"stage": stage.config.name, **self.why(stage.scenario, run, verdict)}
         self.record(where, not problems, **{**extra, "reason": "; ".join(problems)})
