@@ -4,6 +4,7 @@ transitions, and the files say what the run holds."""
 from __future__ import annotations
 
 import csv
+import math
 import json
 
 import numpy as np
@@ -117,3 +118,24 @@ def test_the_limit_check_follows_the_backend(scenario):
     q[2, 1] = robot.limits.upper[1] + 5e-9
     assert judge(make_run(robot, q=q, backend="osqp"), robot, scenario).ok
     assert not judge(make_run(robot, q=q, backend="daqp"), robot, scenario).ok
+
+
+def test_a_tick_inside_the_joints_margin_is_counted_not_failed(scenario):
+    """With a margin of 2 deg and 5 mm in the IK file: joint 1 1 deg from its limit after
+    tick 0 and the platform 6 mm from its own after tick 2 are inside and outside it: one
+    tick counted, none failed; without the margin none is counted."""
+    import dataclasses
+
+    robot = scenario.robot
+    limits = scenario.ik_config.joint_limits.model_copy(
+        update={"margin_rad": math.radians(2.0), "margin_m": 0.005}
+    )
+    ik = scenario.ik_config.model_copy(update={"joint_limits": limits})
+    kept = dataclasses.replace(scenario, ik_config=ik)
+    q = np.tile(robot.neutral(), (4, 1))
+    q[1, 1] = robot.limits.upper[1] - math.radians(1.0)
+    q[3, 0] = robot.limits.lower[0] + 0.006
+    verdict = judge(make_run(robot, q=q), robot, kept)
+    assert verdict.ok and [t for t, _, _ in verdict.inside_margin] == [0]
+    assert "joint1 inside the margin" in verdict.inside_margin[0][2]
+    assert not judge(make_run(robot, q=q), robot, scenario).inside_margin

@@ -192,6 +192,7 @@ class Planning:
         self._found: list[np.ndarray] = []  # every take found: seeds for the next
         self._solvers: dict = {}  # the screening runs' solvers, by scene (job.run_stage)
         self._pulls: dict[tuple, tuple[Any, Any] | None] = {}
+        self._carries = 0  # carries planned in joint space: each its own random seeds
 
     # -- the poses --------------------------------------------------------------------
 
@@ -569,14 +570,81 @@ class Planning:
         grips = {n: self.chosen.get(n) for n in seated} | {name: grip}
         job = self.job(stages, seats, grips, q_pulled, config.search.rate_hz)
         q = self.chain(job, q_pulled, where)
-        return None if q is None else (stages, q)
+        if q is not None:
+            return stages, q
+        if self.outcome.candidates[-1].get("stage") != f"{name} carry":
+            return None  # carried, then failed nearer the seat: no other carry mends that
+        return self.carry_in_joints(
+            name, grip, seats, seated, q_pulled, approach, pre, stages[1:], where
+        )
 
-    def transfer(self, name, segment, start, goal, seats, seated, holds, where) -> dict | None:
+    def carry_in_joints(
+        self, name, grip, seats, seated, q_pulled, approach, pre, later, where
+    ) -> tuple[list[dict], np.ndarray] | None:
+        """The carry as a transfer instead (when the tool's straight path cannot be
+        followed): IK at the ``approach`` waypoint with the plate held, from the
+        pulled-out configuration, the takes found and ``search.ik_seeds`` random seeds;
+        for each clear configuration kept, OMPL's transfer to it holding the plate, then
+        the tool's path from there to the pre-seat pose and the ``later`` stages (insert,
+        release). The stages and the configuration after the withdrawal, or None."""
+        config, search = self.config, self.config.search
+        s = config.seat
+        grips = {n: self.chosen.get(n) for n in seated} | {name: grip}
+        probe = self.path_stage(
+            f"{name} approach",
+            name,
+            [(s.frame, approach, 0.0), (s.frame, pre, 1.0)],
+            holds=name,
+            seated=seated,
+            safety_distance=self.carry_ds,
+        )
+        job = self.job([probe], seats, grips, q_pulled, search.rate_hz)
+        scene = job.scene(job.config.stages[0])
+        rng = np.random.default_rng([search.seed, 1, self._carries])
+        self._carries += 1
+        lower, upper = self.robot.limits.lower, self.robot.limits.upper
+        seeds = [q_pulled, *self._found[-search.ik_seeds :]]
+        seeds += [rng.uniform(lower, upper) for _ in range(search.ik_seeds)]
+        with self.phase("screening"):
+            found = reach_pose(self.robot, scene, self.ik, approach, seeds, avoid=True)
+        clear = [r.q for r in found if r.clearance >= self.carry_ds][: search.configurations]
+        if not clear:
+            self.record(
+                {**where, "stage": f"{name} carry (IK)"}, False, "no IK solution clear of d_s"
+            )
+        for c, q_approach in enumerate(clear):
+            here = {**where, "carry_configuration": c}
+            carry = self.transfer(
+                f"{name} carry", name, q_pulled, q_approach, seats, seated, name, here, grip
+            )
+            if carry is None:
+                continue
+            stages = [
+                self.path_stage(
+                    f"{name} approach",
+                    name,
+                    [(s.frame, self.fk(q_approach), 0.0), (s.frame, pre, config.times.approach)],
+                    holds=name,
+                    seated=seated,
+                    safety_distance=self.carry_ds,
+                ),
+                *later,
+            ]
+            job = self.job(stages, seats, grips, q_approach, search.rate_hz)
+            q = self.chain(job, q_approach, here)
+            if q is not None:
+                return [carry, *stages], q
+        return None
+
+    def transfer(
+        self, name, segment, start, goal, seats, seated, holds, where, grip=None
+    ) -> dict | None:
         """A transfer stage from ``start`` to ``goal`` that plans and passes at the
-        screening rate (``transfer_seeds`` seeds tried), with its ``via``; or None."""
+        screening rate (``transfer_seeds`` seeds tried), with its ``via``; or None.
+        The plate ``holds`` is held by its chosen grip, or by ``grip``."""
         grips = {n: self.chosen[n] for n in seated if n in self.chosen}
         if holds is not None:
-            grips[holds] = self.chosen[holds]
+            grips[holds] = grip or self.chosen[holds]
         fields = {"seated": list(seated), "holds": holds, "safety_distance": self.carry_ds}
         stage = self.transfer_stage(name, segment, goal, **fields)
         for s in range(self.config.search.transfer_seeds):
@@ -618,15 +686,16 @@ class Planning:
         where = {"phase": "install", "seat_roll_deg": None if roll is None else _deg(roll)}
         self._chosen: dict[str, Grip] = {}
         picks: list[Pick] = []
+        at = "given seats" if roll is None else f"seat roll {where['seat_roll_deg']:g} deg"
         for name in self.order:
-            self.note(f"seat roll {where['seat_roll_deg']} deg: {name}")
+            self.note(f"{at}: {name}")
             last = picks[-1].q_withdrawn if picks else None
             pick = self.pick(name, seats, [p.segment for p in picks], last, where)
             if pick is None:
-                self.note(f"seat roll {where['seat_roll_deg']} deg: no way to install {name}")
+                self.note(f"{at}: no way to install {name}")
                 return None
             self.note(
-                f"seat roll {where['seat_roll_deg']} deg: {name} by grip {pick.grip.name} "
+                f"{at}: {name} by grip {pick.grip.name} "
                 f"from manway roll {_deg(pick.roll):g} deg, approach {pick.approach:g} m"
             )
             picks.append(pick)
