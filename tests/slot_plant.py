@@ -44,8 +44,11 @@ def _slabs(frame: np.ndarray, side: float, z0: float, z1: float, name: str) -> d
 def _box(frame: np.ndarray, centre: np.ndarray, size: list[float]) -> dict:
     world = frame[:3, :3] @ centre + frame[:3, 3]
     rpy = pin.rpy.matrixToRpy(frame[:3, :3])
-    return {"size": [round(float(v), 9) for v in size], "xyz": world.round(9).tolist(),
-            "rpy": np.round(rpy, 9).tolist()}
+    return {
+        "size": [round(float(v), 9) for v in size],
+        "xyz": world.round(9).tolist(),
+        "rpy": np.round(rpy, 9).tolist(),
+    }
 
 
 def frames() -> tuple[np.ndarray, np.ndarray]:
@@ -63,12 +66,17 @@ def write_slot_plant(path: Path) -> Path:
     boxes |= _slabs(nozzle, POCKET, 0.0, POCKET_LENGTH, "pocket")
     depth, thick, width = LEDGE
     boxes |= _slabs(nozzle, POCKET - 2 * width, depth, depth + thick, "ledge")
-    boxes["cap"] = _box(nozzle, np.array([0.0, 0.0, POCKET_LENGTH + WALL / 2]),
-                        [POCKET + 2 * WALL, POCKET + 2 * WALL, WALL])
+    boxes["cap"] = _box(
+        nozzle,
+        np.array([0.0, 0.0, POCKET_LENGTH + WALL / 2]),
+        [POCKET + 2 * WALL, POCKET + 2 * WALL, WALL],
+    )
     named = {}
     for name, frame in (("slot", manway), ("pocket", nozzle)):
-        named[name] = {"xyz": frame[:3, 3].round(9).tolist(),
-                       "rpy": np.round(pin.rpy.matrixToRpy(frame[:3, :3]), 9).tolist()}
+        named[name] = {
+            "xyz": frame[:3, 3].round(9).tolist(),
+            "rpy": np.round(pin.rpy.matrixToRpy(frame[:3, :3]), 9).tolist(),
+        }
     scene = {
         "builder": "boxes",
         "robot": preset["robot"],
@@ -82,8 +90,7 @@ def write_slot_plant(path: Path) -> Path:
     return path
 
 
-def slot_margin(frame: np.ndarray, points: np.ndarray, side: float, z0: float, z1: float
-                ) -> float:
+def slot_margin(frame: np.ndarray, points: np.ndarray, side: float, z0: float, z1: float) -> float:
     """The least distance (m) from the inner faces of a square tube of ``side`` about
     ``frame``'s z, between ``z0`` and ``z1``, to the ``points`` (n, 3, world) within that
     length; negative for one outside the square (inside a slab). +inf if none is there."""

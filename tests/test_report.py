@@ -4,8 +4,8 @@ transitions, and the files say what the run holds."""
 from __future__ import annotations
 
 import csv
-import math
 import json
+import math
 
 import numpy as np
 import pytest
