@@ -1,12 +1,12 @@
-"""A small synthetic plant of boxes (builder ``boxes``): the Westinghouse preset's robot and
-mount, its manway as a square slot through a wall, the plate passing only lengthwise, and
-its nozzle as a square pocket with a ledge to seat on and a cap, all derived from the
-preset's frames; no bowl. The planner knows no more of it than its boxes and two named
-frames, so a plan in it shows the planner does not lean on the channel head.
+"""A small synthetic plant of boxes (builder ``boxes``) and a one-plate job in it: the
+Westinghouse preset's robot and mount; its manway as a square slot through a wall, which
+the 0.75 x 0.25 x 0.03 m plate passes only lengthwise; its nozzle as a square collar with a
+ledge to seat the plate on and a cap behind, all placed on the preset's frames; no bowl.
+The planner knows no more of it than its boxes and two named frames, so a plan in it shows
+that the planner does not lean on the channel head.
 
-Each wall of the slot and the pocket is a slab whose inner face lies at a known offset
-from the axis: the independent clearance of a point is then a closed form
-(``slot_margin``)."""
+Each wall of the slot is a slab whose inner face lies at a known offset from the axis: the
+independent clearance of a point in it is then a closed form (``slot_margin``)."""
 
 from __future__ import annotations
 
@@ -17,15 +17,19 @@ import pinocchio as pin
 import yaml
 
 from conftest import CONFIGS
+from dampath.dam import ALUMINIUM, DamSegment
+from dampath.plan import GripConfig, grip_payload
 from dampath.scenes import load_scene
 
 PRESET = CONFIGS / "plants" / "westinghouse_51.yaml"
 SLOT = 0.406  #: m, the slot's square side (the preset's manway bore)
 SLOT_LENGTH = 0.35  #: m, the wall's thickness along the axis (the manway's length)
-POCKET = 0.80  #: m, the pocket's square side (the 0.787 m bore's dam fits inside)
-LEDGE = (0.33, 0.02, 0.025)  #: m: the ledge's face depth, thickness, width (the ring's)
-POCKET_LENGTH = 0.70  #: m, mouth to cap (the nozzle's length)
+POCKET = 0.80  #: m, the collar's square side (the plate fits inside at any roll)
+LEDGE = (0.33, 0.02, 0.05)  #: m: the ledge's face depth, thickness, width
+POCKET_FROM, POCKET_LENGTH = 0.20, 0.45  #: m along the axis: the collar, then its cap
 WALL = 0.10  #: m, each slab's thickness
+PLATE = (0.75, 0.25, 0.03)  #: m: the plate's length, width, thickness
+STANDOFF = 0.002  #: m, the seated plate's face before the ledge
 
 
 def _slabs(frame: np.ndarray, side: float, z0: float, z1: float, name: str) -> dict:
@@ -63,7 +67,7 @@ def write_slot_plant(path: Path) -> Path:
     manway, nozzle = frames()
     boxes = {"tube_sheet": {"size": [4.0, 4.0, 0.2], "xyz": [0.0, 0.0, 0.1]}}
     boxes |= _slabs(manway, SLOT, 0.0, SLOT_LENGTH, "slot")
-    boxes |= _slabs(nozzle, POCKET, 0.0, POCKET_LENGTH, "pocket")
+    boxes |= _slabs(nozzle, POCKET, POCKET_FROM, POCKET_LENGTH, "pocket")
     depth, thick, width = LEDGE
     boxes |= _slabs(nozzle, POCKET - 2 * width, depth, depth + thick, "ledge")
     boxes["cap"] = _box(
@@ -99,3 +103,39 @@ def slot_margin(frame: np.ndarray, points: np.ndarray, side: float, z0: float, z
     if not inside.any():
         return float("inf")
     return float((side / 2 - np.abs(local[inside, :2])).min())
+
+
+def write_plate_plan(folder: Path, ik: Path, seed: int = 0) -> Path:
+    """The plant, the plate's payload files (grips b and a, as a cut plate's) and a
+    PLAN.yaml for the one-plate job, at 200 Hz, written in ``folder``: the plan's path."""
+    write_slot_plant(folder / "plant.yaml")
+    length, width, thickness = PLATE
+    corners = [[-length / 2, -width / 2], [length / 2, -width / 2]]
+    corners += [[length / 2, width / 2], [-length / 2, width / 2]]
+    mass = length * width * thickness * ALUMINIUM
+    plate = DamSegment("plate", np.array(corners), thickness, 0.0, mass)
+    for grip in ("b", "a"):
+        payload = grip_payload(plate, grip, GripConfig())
+        (folder / f"plate_{grip}.yaml").write_text(yaml.safe_dump(payload.model_dump(mode="json")))
+    depth = LEDGE[0] - STANDOFF - thickness / 2
+    plan = {
+        "robot": "kaerot",
+        "scene": "plant.yaml",
+        "ik": str(ik),
+        "rate_hz": 200,
+        "dam": {
+            "segments": {
+                "plate": {
+                    "payloads": ["plate_b.yaml", "plate_a.yaml"],
+                    "xyz": [0.0, 0.0, depth],
+                    "rpy": [float(np.pi / 2), 0.0, 0.0],
+                }
+            }
+        },
+        "handover": {"frame": "slot", "bore_diameter": SLOT},
+        "seat": {"frame": "pocket", "depth": LEDGE[0]},
+        "search": {"seed": seed},
+    }
+    path = folder / "plan.yaml"
+    path.write_text(yaml.safe_dump(plan, sort_keys=False))
+    return path

@@ -1,8 +1,11 @@
-"""`dampath plan` end to end on the Westinghouse preset, its search narrowed to the rolls the
-full search finds (docs/plants.md, The whole job) and verified at 200 Hz: the plan passes
-its own verification, every transfer it wrote keeps d_s along every edge by an independent
-clearance computation (an exact engine and python-fcl), and the same seed gives the same
-job files, byte for byte."""
+"""`dampath plan` end to end on a small synthetic plant (tests/slot_plant.py: a slot the
+plate must turn to pass, a collar to seat it in, boxes only), with the joints' margin of a
+planned job (configs/ik_job.yaml), verified at 200 Hz: the plan passes its own
+verification; its job, run again, reports no clearance that an independent engine
+(python-fcl on the same shapes) does not confirm, and keeps the plate inside the slot by a
+closed form; every transfer it wrote keeps d_s along every edge by an exact engine and
+python-fcl; the same seed gives the same job files, byte for byte. The presets' own plans
+are `make jobs` (docs/plants.md); their planned jobs run in tests/test_job.py."""
 
 from __future__ import annotations
 
@@ -11,51 +14,89 @@ import math
 
 import numpy as np
 import pytest
-import yaml
 
 from conftest import CONFIGS, exact_engine
 from dampath.cli import main
-from dampath.config import load, read_yaml
-from dampath.job import Job, StageConfig
-from dampath.plan import PlanConfig
-from dampath.planning import Planning
+from dampath.job import Job
+from dampath.methods import METHODS
 from fcl_reference import FclDistances
+from slot_plant import SLOT, SLOT_LENGTH, slot_margin, write_plate_plan
 
 pytestmark = pytest.mark.slow
 
-#: The rolls the full search of configs/plans/westinghouse_51.yaml chose (deg).
-SEAT_ROLL, MANWAY_ROLLS = 285.0, (120.0, 180.0)
+IK = CONFIGS / "ik_job.yaml"
 
 
 @pytest.fixture(scope="module")
 def planned(tmp_path_factory):
-    """The narrowed plan, planned and verified at 200 Hz by the command: its folder."""
-    here = tmp_path_factory.mktemp("plan")
-    data = read_yaml(CONFIGS / "plans" / "westinghouse_51.yaml")
-    data["scene"] = str(CONFIGS / "plants" / "westinghouse_51.yaml")
-    data["ik"] = str(CONFIGS / "ik.yaml")
-    data["rate_hz"] = 200
-    data["seat"]["only"] = [math.radians(SEAT_ROLL)]
-    data["handover"]["only"] = [math.radians(r) for r in MANWAY_ROLLS]
-    path = here / "plan.yaml"
-    path.write_text(yaml.safe_dump(data))
-    out = here / "out"
-    code = main(["plan", str(path), "--out", str(out), "--quiet"])
-    return path, out, code
+    """The one-plate plan in the slot plant, planned and verified by the command."""
+    here = tmp_path_factory.mktemp("slot")
+    path = write_plate_plan(here, IK)
+    code = main(["plan", str(path), "--out", str(here / "out"), "--quiet"])
+    return here, code
 
 
 def test_the_plan_is_written_only_verified(planned):
-    path, out, code = planned
-    record = json.loads((out / "plan.json").read_text())
+    here, code = planned
+    record = json.loads((here / "out" / "plan.json").read_text())
     assert code == 0 and record["ok"], record["blocked"]
     for kind in ("install", "remove"):
         figures = record["verification"][kind]
         assert figures["ok"] and figures["stages_run"] == figures["stages_in_job"]
         assert figures["collisions"] == figures["joint_limit_violations"] == 0
         assert figures["unsolved_ticks"] == figures["ticks_below_safety_distance"] == 0
+        assert figures["ticks_inside_joint_margin"] == 0
         assert figures["fraction_same_sets"] == 1.0
-    for name in ("install.yaml", "remove.yaml"):
-        Job.from_yaml(out / name)  # loads as a job file, its files found from there
+    job = Job.from_yaml(here / "out" / "install.yaml")
+    assert job.ik.joint_limits.margin_rad == pytest.approx(math.radians(2.0), abs=1e-4)
+
+
+def test_the_job_reports_no_clearance_an_independent_engine_does_not_confirm(planned):
+    """The install run again with the QP: at every 10th tick python-fcl, over the same
+    shapes, measures what the run recorded (within 1e-6 m), so no tick is reported
+    farther from anything than it is; along the take and pull-out, every corner and edge
+    point of the plate inside the slot stays inside its square (a closed form on the slot's
+    faces)."""
+    here, _ = planned
+    out = here / "run"
+    job_file = str(here / "out" / "install.yaml")
+    assert main(["job", job_file, "--method", "qp", "--out", str(out), "--quiet"]) == 0
+    arrays = np.load(out / "trajectory.npz")
+    q, clearance, stage = arrays["qp_q"], arrays["qp_clearance"], arrays["qp_stage"]
+    job = Job.from_yaml(here / "out" / "install.yaml")
+    engines = {}
+    for k in range(0, len(clearance), 10):
+        s = int(stage[k])
+        if s not in engines:
+            scene = job.scene(job.config.stages[s])
+            engines[s] = FclDistances(exact_engine(job.placed, scene))
+        distance, overlap = engines[s].compute(q[k + 1])
+        assert not overlap.any()
+        assert clearance[k] <= float(distance.min()) + 1e-6, (k, clearance[k], distance.min())
+    first = job.scene(job.config.stages[0])  # the take and pull-out, the plate held
+    slot, payload = first.frame("slot"), first.payload
+    take = [k for k in range(len(clearance)) if stage[k] == 0]
+    probe = METHODS["qp"](job.robot, first, job.ik)
+    edges = _edge_points(payload.solid(payload.placement).vertices)
+    least = math.inf
+    for k in take[::20]:
+        tool = probe.fk(q[k + 1])
+        points = edges @ tool[:3, :3].T + tool[:3, 3]
+        least = min(least, slot_margin(slot, points, SLOT, 0.0, SLOT_LENGTH))
+    assert 0.0 < least < math.inf
+
+
+def _edge_points(vertices: np.ndarray, step: float = 0.002) -> np.ndarray:
+    """Points every ``step`` (m) along every edge between the box's 8 corners."""
+    points = [vertices]
+    for i in range(len(vertices)):
+        for j in range(i + 1, len(vertices)):
+            a, b = vertices[i], vertices[j]
+            if np.count_nonzero(np.abs(a - b) > 1e-9) != 1 and len(vertices) == 8:
+                continue
+            count = max(2, int(np.linalg.norm(b - a) / step))
+            points.append(a + np.linspace(0.0, 1.0, count)[:, None] * (b - a))
+    return np.vstack(points)
 
 
 def test_every_planned_transfer_keeps_d_s_by_an_independent_clearance(planned):
@@ -64,12 +105,14 @@ def test_every_planned_transfer_keeps_d_s_by_an_independent_clearance(planned):
     exact engine (every pair, no coherence) and every fourth point by python-fcl: no
     overlap, never nearer than d_s less 1 mm (the planner keeps d_s + 10 mm at 1 cm
     steps; its ends may sit at d_s, held there by the tick's damper)."""
-    _, out, _ = planned
+    here, _ = planned
+    transfers = 0
     for name in ("install.yaml", "remove.yaml"):
-        job = Job.from_yaml(out / name)
+        job = Job.from_yaml(here / "out" / name)
         for stage in job.config.stages:
             if stage.transfer is None:
                 continue
+            transfers += 1
             scene = job.scene(stage)
             exact = exact_engine(job.placed, scene)
             check = FclDistances(exact)
@@ -86,28 +129,13 @@ def test_every_planned_transfer_keeps_d_s_by_an_independent_clearance(planned):
                         least = min(least, float(distance.min()))
             d_s = job.ik_config(stage).distances.safety_distance
             assert least > d_s - 1e-3, (name, stage.name, least)
+    assert transfers >= 2
 
 
-def test_the_same_seed_gives_the_same_segment_plan(planned):
-    """Two searches from the same plan and seed find the same first segment, stage for
-    stage, number for number (IK seeds, START, the runs; OMPL's own seeding is
-    tests/test_planner.py's), and its stages are the command's job file's."""
-    path, out, _ = planned
-    found = []
-    for _ in range(2):
-        planning = Planning(load(PlanConfig, path), path)
-        planning._chosen = {}
-        seats = planning.seats(math.radians(SEAT_ROLL))
-        where = {"phase": "install", "seat_roll_deg": SEAT_ROLL}
-        pick = planning.pick("side_1", seats, [], None, where)
-        assert pick is not None
-        tried = [
-            {k: v for k, v in c.items() if k != "seconds"} for c in planning.outcome.candidates
-        ]
-        found.append((pick.stages, pick.seed.tolist(), tried))
-    assert found[0] == found[1]
-    written = yaml.safe_load((out / "install.yaml").read_text())
-    stages = [StageConfig.model_validate(s).model_dump(mode="json") for s in found[0][0]]
-    names = [stage["name"] for stage in stages]
-    assert [s for s in written["stages"] if s["name"] in names] == stages
-    assert written["start"]["seed"] == planning.values(np.array(found[0][1]))
+def test_the_same_seed_gives_the_same_job_files(planned, tmp_path):
+    """The same inputs and seed, planned again from another folder: the same job files."""
+    here, _ = planned
+    path = write_plate_plan(tmp_path, IK)
+    assert main(["plan", str(path), "--out", str(tmp_path / "out"), "--quiet"]) == 0
+    for name in ("install.yaml", "remove.yaml", "payload_plate.yaml"):
+        assert (tmp_path / "out" / name).read_bytes() == (here / "out" / name).read_bytes()
