@@ -133,3 +133,22 @@ class FclDistances:
             distance = fcl.distance(a_core, b_surface, self._request, fcl.DistanceResult())
             best[group] = min(best[group], distance - radius)
         return best, overlap
+
+
+def least_along(exact: DistanceEngine, path: list[np.ndarray], step: float = 0.01) -> float:
+    """The least clearance (m) along the straight edges of ``path`` (configurations),
+    measured every ``step`` (rad or m, per joint) by ``exact`` (an engine measuring every
+    pair) and at every fourth of those points by python-fcl as well; asserts that
+    python-fcl finds no overlap."""
+    check = FclDistances(exact)
+    least = np.inf
+    for a, b in zip(path[:-1], path[1:], strict=True):
+        count = int(np.ceil(np.abs(b - a).max() / step))
+        for k, s in enumerate(np.linspace(0.0, 1.0, count + 1)):
+            q = a + s * (b - a)
+            least = min(least, float(exact.compute(q).distance.min()))
+            if k % 4 == 0:
+                distance, overlap = check.compute(q)
+                assert not overlap.any(), q
+                least = min(least, float(distance.min()))
+    return float(least)

@@ -19,7 +19,7 @@ from conftest import CONFIGS, exact_engine
 from dampath.cli import main
 from dampath.job import Job
 from dampath.methods import METHODS
-from fcl_reference import FclDistances
+from fcl_reference import FclDistances, least_along
 from slot_plant import SLOT, SLOT_LENGTH, slot_margin, write_plate_plan
 
 pytestmark = pytest.mark.slow
@@ -113,20 +113,8 @@ def test_every_planned_transfer_keeps_d_s_by_an_independent_clearance(planned):
             if stage.transfer is None:
                 continue
             transfers += 1
-            scene = job.scene(stage)
-            exact = exact_engine(job.placed, scene)
-            check = FclDistances(exact)
             vias = [np.array(v) for v in (*stage.via, stage.transfer)]
-            least = math.inf
-            for a, b in zip(vias[:-1], vias[1:], strict=True):
-                count = int(np.ceil(np.abs(b - a).max() / 0.01))
-                for k, s in enumerate(np.linspace(0.0, 1.0, count + 1)):
-                    x = a + s * (b - a)
-                    least = min(least, float(exact.compute(x).distance.min()))
-                    if k % 4 == 0:
-                        distance, overlap = check.compute(x)
-                        assert not overlap.any(), (name, stage.name)
-                        least = min(least, float(distance.min()))
+            least = least_along(exact_engine(job.placed, job.scene(stage)), vias)
             d_s = job.ik_config(stage).distances.safety_distance
             assert least > d_s - 1e-3, (name, stage.name, least)
     assert transfers >= 2

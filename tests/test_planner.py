@@ -13,7 +13,7 @@ from dampath.errors import ScenarioError
 from dampath.job import Job
 from dampath.methods import METHODS
 from dampath.planner import Planner
-from fcl_reference import FclDistances
+from fcl_reference import least_along
 
 
 def wall_clearance(gap: bool):
@@ -92,18 +92,6 @@ def test_an_ompl_transfer_keeps_d_s_along_every_edge_by_python_fcl():
     start, goal = np.array(PRE_SEAT), np.array(TAKE_SIDE_2)
     path = planner().plan(start, goal, seed=5)
     assert len(path) >= 3 and np.array_equal(path[0], start) and np.array_equal(path[-1], goal)
-    exact = exact_engine(job.placed, scene)
-    check = FclDistances(exact)
-    least = np.inf
-    for a, b in zip(path[:-1], path[1:], strict=True):
-        count = int(np.ceil(np.abs(b - a).max() / 0.01))
-        for k, s in enumerate(np.linspace(0.0, 1.0, count + 1)):
-            q = a + s * (b - a)
-            least = min(least, float(exact.compute(q).distance.min()))
-            if k % 4 == 0:
-                distance, overlap = check.compute(q)
-                assert not overlap.any()
-                least = min(least, float(distance.min()))
-    assert least > 0.02
+    assert least_along(exact_engine(job.placed, scene), path) > 0.02
     again = planner().plan(start, goal, seed=5)
     assert all(np.array_equal(x, y) for x, y in zip(path, again, strict=True))

@@ -148,11 +148,16 @@ def report(planning: Planning, outcome: Outcome) -> str:
     phases = ", ".join(f"{k} {v:.0f} s" for k, v in outcome.phases.items())
     tried = len(outcome.candidates)
     if outcome.ok:
+        roll = outcome.choice["seat_roll_deg"]
+        seats = (
+            "The segments' seats as given"
+            if roll is None
+            else f"Seat roll of the dam: {roll:g} deg"
+        )
         lines += [
             "**Planned and verified.** `install.yaml` and `remove.yaml` run with `dampath job`.",
             "",
-            f"Seat roll of the dam: {outcome.choice['seat_roll_deg']} deg. {tried} candidates "
-            f"tried; time: {phases}.",
+            f"{seats}. {tried} candidates tried; time: {phases}.",
             "",
             "| segment | grip | manway roll (deg) | approach (m) |",
             "|---|---|---|---|",
