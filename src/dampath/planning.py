@@ -193,6 +193,7 @@ class Planning:
         self._solvers: dict = {}  # the screening runs' solvers, by scene (job.run_stage)
         self._pulls: dict[tuple, tuple[Any, Any] | None] = {}
         self._carries = 0  # carries planned in joint space: each its own random seeds
+        self._carried: set[tuple] = set()  # the takes whose carry was tried in joint space
 
     # -- the poses --------------------------------------------------------------------
 
@@ -574,6 +575,11 @@ class Planning:
             return stages, q
         if self.outcome.candidates[-1].get("stage") != f"{name} carry":
             return None  # carried, then failed nearer the seat: no other carry mends that
+        keys = ("seat_roll_deg", "grip", "manway_roll_deg", "configuration")
+        take = (name, *(where.get(k) for k in keys))
+        if take in self._carried:
+            return None  # one joint-space carry per take: its OMPL runs cost the most
+        self._carried.add(take)
         return self.carry_in_joints(
             name, grip, seats, seated, q_pulled, approach, pre, stages[1:], where
         )
