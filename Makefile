@@ -8,7 +8,7 @@ STAMP := $(VENV)/.installed
 
 EXTRAS := native,dev,cli,solvers,quadprog,viewer,service,plan
 
-.PHONY: demo test test-fast lint format bench images jobs clean
+.PHONY: demo test test-fast lint format bench bench-plan images jobs clean
 
 NATIVE_SOURCES := setup.py src/dampath/kernels/_native.pyx src/dampath/distances/_coal.pyx \
 	src/dampath/distances/_coal_core.hpp
@@ -58,6 +58,9 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_methods.py
 	$(BIN)/python benchmarks/bench_breakdown.py
 	$(BIN)/python benchmarks/bench_service.py
+
+bench-plan: $(STAMP)  # dampath plan's phases per shipped plan (about 10 minutes each): benchmarks/results/plan_times.json
+	$(BIN)/python benchmarks/bench_plan.py
 
 clean:
 	rm -rf $(VENV) build src/*.egg-info .pytest_cache .ruff_cache

@@ -4,7 +4,7 @@
 # s); docs/scenario.md, "Plans", gives every field and its default.
 robot: kaerot
 scene: ../plants/westinghouse_51.yaml
-ik: ../ik.yaml
+ik: ../ik_job.yaml          # a planned job keeps 2 deg and 5 mm from the joint limits
 rate_hz: 1000
 
 dam:
