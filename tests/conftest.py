@@ -19,6 +19,8 @@ from dampath.robots import KaerotOptions
 from dampath.scenario import Scenario
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
+#: The hand-taught whole job (install_dam.yaml, remove_dam.yaml): the job runner's fixture.
+TAUGHT = Path(__file__).resolve().parent / "data" / "taught"
 
 # Table 1 of the paper, typed in again here (mm, deg) so that the reference does not read the
 # library's own copy: (alpha_{i-1}, a_{i-1}, d_i) for arm joints 1..7.

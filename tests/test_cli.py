@@ -13,7 +13,7 @@ import pytest
 import yaml
 
 import dampath
-from conftest import CONFIGS
+from conftest import CONFIGS, TAUGHT
 from dampath.cli import main
 from dampath.robots import to_urdf
 from dampath.scenario import Scenario
@@ -126,7 +126,7 @@ def test_simulate_without_matplotlib_says_so_before_the_run(tmp_path):
 
 # --- options checked before anything runs ---------------------------------------------------
 
-SCENARIO, JOB = str(CONFIGS / "nozzle_dam.yaml"), str(CONFIGS / "install_dam.yaml")
+SCENARIO, JOB = str(CONFIGS / "nozzle_dam.yaml"), str(TAUGHT / "install_dam.yaml")
 
 
 def bench_readme(tmp_path, kind: str) -> str:

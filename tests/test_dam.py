@@ -12,7 +12,7 @@ import pytest
 import yaml
 
 import dampath
-from conftest import CONFIGS
+from conftest import CONFIGS, TAUGHT
 from dampath.dam import ALUMINIUM, cut_dam, manway_fit, seat_depth
 from dampath.errors import ConfigError
 
@@ -57,7 +57,7 @@ def test_seats_come_from_the_plants_ring_and_match_the_shipped_job():
     scene = dampath.load_scene(CONFIGS / "plants" / "westinghouse_51.yaml")
     depth = seat_depth(scene.builder.nozzle.ring.depth, 0.05)
     assert depth == pytest.approx(0.303)
-    job = yaml.safe_load((CONFIGS / "install_dam.yaml").read_text())["segments"]
+    job = yaml.safe_load((TAUGHT / "install_dam.yaml").read_text())["segments"]
     for plate in cut_dam(0.787, 3, chords=(-0.13, 0.13)):
         xyz, rpy = plate.seat(math.radians(105), depth)
         assert np.allclose(xyz, job[plate.name]["xyz"], atol=1e-6)

@@ -1,7 +1,7 @@
-"""The whole nozzle-dam job (configs/install_dam.yaml and remove_dam.yaml): stages with their
-own payload, seated segments and safety distance, planned transfers, the per-segment
-summary; the posture term and the joint-space reference on their own (the planner:
-tests/test_planner.py)."""
+"""The whole nozzle-dam job (the taught tests/data/taught/install_dam.yaml and
+remove_dam.yaml): stages with their own payload, seated segments and safety distance,
+planned transfers, the per-segment summary; the posture term and the joint-space
+reference on their own (the planner: tests/test_planner.py)."""
 
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 import yaml
 
-from conftest import CONFIGS
+from conftest import CONFIGS, TAUGHT
 from dampath.cli import main
 from dampath.errors import ConfigError, InputError, ScenarioError
 from dampath.job import Job, JobConfig, JointPath, run_job
@@ -32,7 +32,7 @@ RATE = 200.0
 
 
 def load_at(name: str, rate: float = RATE) -> Job:
-    path = CONFIGS / name
+    path = TAUGHT / name
     config = JobConfig.model_validate(yaml.safe_load(path.read_text()))
     return Job(config.model_copy(update={"rate_hz": rate}), path)
 
@@ -159,7 +159,7 @@ def test_a_stage_that_does_not_start_where_the_tool_is_is_refused():
     ],
 )
 def test_a_bad_stage_is_one_config_error(tmp_path, change, message):
-    data = yaml.safe_load((CONFIGS / "install_dam.yaml").read_text())
+    data = yaml.safe_load((TAUGHT / "install_dam.yaml").read_text())
     data["stages"][0].update(change)
     path = tmp_path / "job.yaml"
     path.write_text(yaml.safe_dump(data))
@@ -263,12 +263,12 @@ def test_joint_path_twist_is_the_derivative_of_its_pose_and_it_moves_the_posture
 def short_job(tmp_path, pull_time: float) -> str:
     """install_dam.yaml's first stage cut to its pull-out (``pull_time`` s) and the second
     stage's reverse, at 200 Hz, with its files named by absolute path."""
-    data = yaml.safe_load((CONFIGS / "install_dam.yaml").read_text())
+    data = yaml.safe_load((TAUGHT / "install_dam.yaml").read_text())
     data["rate_hz"] = RATE
     for key in ("scene", "ik"):
-        data[key] = str(CONFIGS / data[key])
+        data[key] = str((TAUGHT / data[key]).resolve())
     for segment in data["segments"].values():
-        segment["payload"] = str(CONFIGS / segment["payload"])
+        segment["payload"] = str((TAUGHT / segment["payload"]).resolve())
     take = data["stages"][0]
     take["path"] = take["path"][:2]
     take["path"][1]["time"] = pull_time
@@ -364,11 +364,11 @@ def test_the_job_viewer_draws_the_robot_and_the_segment_offline(tmp_path):
 
 def edited_job(tmp_path, edit) -> Path:
     """install_dam.yaml with its files named by absolute path, changed by ``edit(data)``."""
-    data = yaml.safe_load((CONFIGS / "install_dam.yaml").read_text())
+    data = yaml.safe_load((TAUGHT / "install_dam.yaml").read_text())
     for key in ("scene", "ik"):
-        data[key] = str(CONFIGS / data[key])
+        data[key] = str((TAUGHT / data[key]).resolve())
     for segment in data["segments"].values():
-        segment["payload"] = str(CONFIGS / segment["payload"])
+        segment["payload"] = str((TAUGHT / segment["payload"]).resolve())
     edit(data)
     path = tmp_path / "job.yaml"
     path.write_text(yaml.safe_dump(data))
@@ -505,7 +505,7 @@ def job_folder(tmp_path_factory):
         "qp_active": np.array(["joint4/max"] * ticks),
     }
     summary = {
-        "job": str(CONFIGS / "install_dam.yaml"),
+        "job": str(TAUGHT / "install_dam.yaml"),
         "job_digest": job.digest(),
         "methods": {"qp": {"ticks": ticks}},
     }

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 import yaml
 
-from conftest import CONFIGS
+from conftest import CONFIGS, TAUGHT
 from dampath.cli import main
 from dampath.config import load, read_yaml, validate
 from dampath.dam import cut_dam
@@ -143,7 +143,7 @@ def test_a_plan_names_the_field_a_plant_does_not_give(tmp_path):
 
 
 def job_with_via(via):
-    data = read_yaml(CONFIGS / "install_dam.yaml")
+    data = read_yaml(TAUGHT / "install_dam.yaml")
     stage = next(s for s in data["stages"] if "transfer" in s)
     stage["via"] = via
     return validate(JobConfig, data, "job")
@@ -162,12 +162,12 @@ def test_a_transfer_with_via_follows_them_and_plans_nothing(monkeypatch):
         raise AssertionError("planned")
 
     monkeypatch.setattr(dampath.job, "Planner", no_planner)
-    data = read_yaml(CONFIGS / "install_dam.yaml")
+    data = read_yaml(TAUGHT / "install_dam.yaml")
     k = next(i for i, s in enumerate(data["stages"]) if "transfer" in s)
     goal = np.array(data["stages"][k]["transfer"])
     middle = (goal + np.array(data["start"]["seed"])) / 2
     data["stages"][k]["via"] = [middle.tolist()]
-    job = Job(validate(JobConfig, data, "job"), CONFIGS / "install_dam.yaml")
+    job = Job(validate(JobConfig, data, "job"), TAUGHT / "install_dam.yaml")
     q = np.array(data["start"]["seed"])
     job.scenario(k, q)
     assert [p.tolist() for p in job.planned(k)] == [q.tolist(), middle.tolist(), goal.tolist()]

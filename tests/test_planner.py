@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from conftest import CONFIGS, exact_engine
+from conftest import TAUGHT, exact_engine
 from dampath.errors import ScenarioError
 from dampath.job import Job
 from dampath.methods import METHODS
@@ -75,7 +75,7 @@ def test_an_ompl_transfer_keeps_d_s_along_every_edge_by_python_fcl():
     distances (the second engine): no overlap, never nearer than d_s (0.02 m), the
     planner's own checks being 1 cm apart with 1 cm to spare; the same seed, the same
     path."""
-    job = Job.from_yaml(CONFIGS / "install_dam.yaml")
+    job = Job.from_yaml(TAUGHT / "install_dam.yaml")
     stage = next(s for s in job.config.stages if s.name == "side_1 return")
     scene = job.scene(stage)
     probe = METHODS["qp"](job.robot, scene, job.ik)

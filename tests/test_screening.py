@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from conftest import CONFIGS, exact_engine
+from conftest import TAUGHT, exact_engine
 from dampath.job import Job
 from dampath.scene import pose_from_xyz_rpy
 from dampath.screening import reach_pose
@@ -15,7 +15,7 @@ from dampath.screening import reach_pose
 @pytest.fixture(scope="module")
 def take():
     """install_dam.yaml's first pose: side_1 held lengthwise in the manway, tip 0.40 m in."""
-    job = Job.from_yaml(CONFIGS / "install_dam.yaml")
+    job = Job.from_yaml(TAUGHT / "install_dam.yaml")
     stage = job.config.stages[0]
     scene = job.scene(stage)
     first = stage.path[0]

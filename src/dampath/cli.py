@@ -505,8 +505,12 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--via", metavar="ADDRESS", help="tick through dampath serve at ADDRESS")
     run.add_argument("--timeout", type=float, default=5.0, help="s per request with --via (5)")
     run.add_argument("--fps", type=float, default=25.0, help="animation frames per second (25)")
-    work = commands.add_parser("job", help="run a job of stages (install_dam.yaml); write results")
-    work.add_argument("config", help="job YAML file, e.g. configs/install_dam.yaml")
+    work = commands.add_parser(
+        "job", help="run a job of stages (a planned install.yaml); write results"
+    )
+    work.add_argument(
+        "config", help="job YAML file, e.g. configs/jobs/westinghouse_51/install.yaml"
+    )
     work.add_argument("--method", choices=("qp", "working-set", "both"), default="both")
     work.add_argument("--out", default="results/job", help="output folder (default: results/job)")
     work.add_argument("--force", action="store_true", help=FORCE_HELP)

@@ -1,3 +1,6 @@
+# TAUGHT, NOT PLANNED: the job as it was found by hand before `dampath plan` (docs/plants.md,
+# The whole job), kept as a fixture of the job runner's tests. The shipped, planned jobs
+# are configs/jobs/ (`make jobs`).
 # Removal of the nozzle dam installed by configs/install_dam.yaml, in the reverse order: the
 # centre, then the sides. For each segment: reach its pre-seat pose (a planned transfer,
 # empty), approach its face and take it (d_s = 1 mm), withdraw it to the pre-seat pose, carry
@@ -5,17 +8,17 @@
 # by, push it lengthwise into the manway for the crew to take, and back out. A removed segment
 # leaves the scene when it is taken. SI units (m, rad, s); docs/plants.md, "The whole job".
 robot: kaerot
-scene: plants/westinghouse_51.yaml
-ik: ik.yaml
+scene: ../../../configs/plants/westinghouse_51.yaml
+ik: ../../../configs/ik.yaml
 rate_hz: 1000
 
 start:                       # START where the installation ended, in front of the manway
   seed: [0.111199, 0.475650, 1.654003, -1.533059, -1.280412, -1.509484, -1.710359, 3.121211]
 
 segments:                    # as in install_dam.yaml
-  side_1: {payload: dam_side_b.yaml, frame: nozzle, xyz: [-0.12557, -0.033646, 0.303], rpy: [1.570796, 0.0, -1.308997]}
-  side_2: {payload: dam_side_b.yaml, frame: nozzle, xyz: [0.12557, 0.033646, 0.303], rpy: [1.570796, 0.0, 1.832596]}
-  centre: {payload: dam_centre_b.yaml, frame: nozzle, xyz: [0.0, -0.0, 0.303], rpy: [1.570796, 0.0, 1.832596]}
+  side_1: {payload: ../../../configs/dam_side_b.yaml, frame: nozzle, xyz: [-0.12557, -0.033646, 0.303], rpy: [1.570796, 0.0, -1.308997]}
+  side_2: {payload: ../../../configs/dam_side_b.yaml, frame: nozzle, xyz: [0.12557, 0.033646, 0.303], rpy: [1.570796, 0.0, 1.832596]}
+  centre: {payload: ../../../configs/dam_centre_b.yaml, frame: nozzle, xyz: [0.0, -0.0, 0.303], rpy: [1.570796, 0.0, 1.832596]}
 
 transfer:
   velocity_scale: 0.5        # of each joint's velocity limit (docs/robot.md)

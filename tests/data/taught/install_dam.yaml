@@ -1,3 +1,6 @@
+# TAUGHT, NOT PLANNED: the job as it was found by hand before `dampath plan` (docs/plants.md,
+# The whole job), kept as a fixture of the job runner's tests. The shipped, planned jobs
+# are configs/jobs/ (`make jobs`).
 # The whole nozzle-dam job: install the three segments of the dam (configs/dam_centre.yaml:
 # a centre strip and two D-shaped sides) in the Westinghouse preset's outlet nozzle, in a
 # crew's order: the two sides, then the centre between them. For each segment: take it at the
@@ -7,17 +10,17 @@
 # Each seated segment is part of the scene from its release on. SI units (m, rad, s).
 # docs/plants.md, "The whole job", gives how the rolls, grips and transfers were chosen.
 robot: kaerot
-scene: plants/westinghouse_51.yaml
-ik: ik.yaml
+scene: ../../../configs/plants/westinghouse_51.yaml
+ik: ../../../configs/ik.yaml
 rate_hz: 1000
 
 start:                       # START at the first pose: side_1 held at the manway
   seed: [0.499999, 0.341561, -0.809433, 1.752826, 1.421776, -0.694714, -1.144839, 0.010921]
 
 segments:                    # each segment's payload, and its frame's pose seated
-  side_1: {payload: dam_side_b.yaml, frame: nozzle, xyz: [-0.12557, -0.033646, 0.303], rpy: [1.570796, 0.0, -1.308997]}
-  side_2: {payload: dam_side_b.yaml, frame: nozzle, xyz: [0.12557, 0.033646, 0.303], rpy: [1.570796, 0.0, 1.832596]}
-  centre: {payload: dam_centre_b.yaml, frame: nozzle, xyz: [0.0, -0.0, 0.303], rpy: [1.570796, 0.0, 1.832596]}
+  side_1: {payload: ../../../configs/dam_side_b.yaml, frame: nozzle, xyz: [-0.12557, -0.033646, 0.303], rpy: [1.570796, 0.0, -1.308997]}
+  side_2: {payload: ../../../configs/dam_side_b.yaml, frame: nozzle, xyz: [0.12557, 0.033646, 0.303], rpy: [1.570796, 0.0, 1.832596]}
+  centre: {payload: ../../../configs/dam_centre_b.yaml, frame: nozzle, xyz: [0.0, -0.0, 0.303], rpy: [1.570796, 0.0, 1.832596]}
 
 transfer:                    # the returns: planned in joint space, followed by the tick
   velocity_scale: 0.5        # of each joint's velocity limit (docs/robot.md)
