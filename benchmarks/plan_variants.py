@@ -70,7 +70,7 @@ def run(name: str, folder: Path) -> dict:
     (folder / "plant.yaml").write_text(yaml.safe_dump(perturbed(change), sort_keys=False))
     plan = yaml.safe_load(PLAN.read_text())
     plan["scene"] = "plant.yaml"
-    plan["ik"] = str(ROOT / "configs" / "ik.yaml")
+    plan["ik"] = str((PLAN.parent / plan["ik"]).resolve())  # the plan's own IK file
     (folder / "plan.yaml").write_text(yaml.safe_dump(plan, sort_keys=False))
     began = time.monotonic()
     code = dampath(["plan", str(folder / "plan.yaml"), "--out", str(folder / "job"), "--quiet"])
