@@ -16,6 +16,10 @@ install is searched segment by segment, in order, each with the segments before 
    OMPL (``transfer_seeds`` seeds) and followed by the tick.
 
 The first candidate that passes is kept (the order is fixed: seeds make it deterministic).
+The dam's rolls are searched twice: first with straight carries only (the tool's path from
+the pulled-out pose over the nozzle); then, if no plan came of it, with a carry whose
+straight path fails planned in joint space instead (``carry_in_joints``: costlier, its
+OMPL runs the most).
 The install ends with a transfer to a take configuration (the park: the last segment's,
 else the first's), where the removal starts. The removal is the
 reverse, its transfers to the install's withdrawal and pulled-out configurations; it runs
@@ -194,6 +198,9 @@ class Planning:
         self._pulls: dict[tuple, tuple[Any, Any] | None] = {}
         self._carries = 0  # carries planned in joint space: each its own random seeds
         self._carried: set[tuple] = set()  # the takes whose carry was tried in joint space
+        #: Whether a carry whose straight path fails is tried in joint space: the search's
+        #: second pass over the dam's rolls (the first, straight carries only, is cheaper).
+        self.joint_carries = False
 
     # -- the poses --------------------------------------------------------------------
 
@@ -573,7 +580,7 @@ class Planning:
         q = self.chain(job, q_pulled, where)
         if q is not None:
             return stages, q
-        if self.outcome.candidates[-1].get("stage") != f"{name} carry":
+        if not self.joint_carries or self.outcome.candidates[-1].get("stage") != f"{name} carry":
             return None  # carried, then failed nearer the seat: no other carry mends that
         keys = ("seat_roll_deg", "grip", "manway_roll_deg", "configuration")
         take = (name, *(where.get(k) for k in keys))
@@ -944,7 +951,13 @@ class Planning:
         if self.dam:
             seat_rolls = list(rolls(self.config.seat.rolls, self.config.seat.only))
         verifications = 0
-        for roll in seat_rolls:
+        passes = [(False, roll) for roll in seat_rolls] + [(True, roll) for roll in seat_rolls]
+        for joint_carries, roll in passes:
+            if verifications >= self.config.search.verifications:
+                break
+            if joint_carries and not self.joint_carries:
+                self.joint_carries = True
+                self.note("no plan with straight carries: carries in joint space too")
             seats = self.seats(roll)
             home = self.plant.home(self.robot.n)
             check = self.transfer_stage("seats", self.order[0], home, seated=self.order)
@@ -992,8 +1005,6 @@ class Planning:
                     },
                 }
                 return outcome
-            if verifications >= self.config.search.verifications:
-                break
         outcome.blocked = furthest(outcome.candidates, self.order)
         return outcome
 
