@@ -4,7 +4,7 @@
 # s); docs/scenario.md, "Plans", gives every field and its default.
 robot: kaerot
 scene: ../plants/ce_2700.yaml
-ik: ../ik_job.yaml          # a planned job keeps 2 deg and 5 mm from the joint limits
+ik: ../ik.yaml              # no margin from the joint limits (with ../ik_job.yaml, 2 deg and 5 mm, infeasible: docs/plants.md)
 rate_hz: 1000
 
 dam:

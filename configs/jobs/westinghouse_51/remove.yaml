@@ -1,9 +1,9 @@
 # The nozzle-dam removal, planned by dampath 0.1.0 (`dampath plan`) and
 # verified at the job's rate with both methods (plan.json, report.md). Do not edit by
 # hand: regenerate it from its plan. Inputs (SHA-256, first 16 hex digits):
-#   configs/plans/westinghouse_51.yaml: 6368fc1b04a44883
-#   configs/plants/westinghouse_51.yaml: 1eff63db2e1287b3
-#   configs/ik.yaml: ea7476d9f0585204
+#   ../../plans/westinghouse_51.yaml: 41d325e9f7c10d21
+#   ../../plants/westinghouse_51.yaml: 9662e7de83ef29c4
+#   ../../ik.yaml: ea7476d9f0585204
 robot: kaerot
 scene: ../../plants/westinghouse_51.yaml
 ik: ../../ik.yaml
