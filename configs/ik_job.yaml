@@ -1,6 +1,8 @@
-# The IK settings of a planned job (configs/plans/): configs/ik.yaml's, and a stated margin
-# from the hard joint limits (Table 2) that every tick keeps (docs/plants.md, The whole job).
-# SI units: m, rad, s.
+# IK settings for a planned job that keeps a stated margin from the hard joint limits
+# (Table 2): configs/ik.yaml's, and 2 deg and 5 mm that every tick keeps and a plan's
+# verification requires. Name it as a PLAN.yaml's `ik`. For their estimated mount neither
+# preset has a plan with it (docs/plants.md, The whole job); the plant of boxes of
+# tests/slot_plant.py has. SI units: m, rad, s.
 weights:                 # diagonal weight matrix M of eqs. (12)-(13)
   revolute: 1.0          # s^2/rad^2
   prismatic: 1.0         # s^2/m^2
