@@ -216,3 +216,23 @@ def test_both_verifications_run_at_once_and_their_records_come_back(tmp_path, mo
     planning.outcome.candidates.clear()
     assert planning.verify_both({"install": (), "remove": ()}) is False
     assert {r["pid"] for r in planning.outcome.candidates} == {os.getpid()}
+
+
+def test_a_users_file_of_a_payload_name_is_refused_before_the_search(tmp_path, monkeypatch, capsys):
+    """A given dam's payload file is named for its segment (payload_plate.yaml): with
+    --force, a user's file of that name in --out stops the command before any planning,
+    one line naming it, and the file stays as it was."""
+    from slot_plant import write_plate_plan
+
+    def no_search(self):
+        raise AssertionError("planned")
+
+    monkeypatch.setattr(Planning, "run", no_search)
+    path = write_plate_plan(tmp_path, CONFIGS / "ik_job.yaml")
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "payload_plate.yaml").write_text("mine\n")
+    code = main(["plan", str(path), "--out", str(out), "--force", "--quiet"])
+    err = capsys.readouterr().err
+    assert code != 0 and "payload_plate.yaml" in err and "never replaces" in err
+    assert (out / "payload_plate.yaml").read_text() == "mine\n"

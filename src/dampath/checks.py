@@ -84,10 +84,8 @@ def judge(run: Run, robot: Robot, scenario: Scenario) -> Verdict:
         if outside.size:
             names = ", ".join(robot.joint_names[j] for j in outside)
             limits.append((k, float(t), f"{names} past its limit"))
-        elif ((q < inner_lo) | (q > inner_hi)).any():
-            names = ", ".join(
-                robot.joint_names[j] for j in np.flatnonzero((q < inner_lo) | (q > inner_hi))
-            )
+        elif (within := np.flatnonzero((q < inner_lo) | (q > inner_hi))).size:
+            names = ", ".join(robot.joint_names[j] for j in within)
             inside.append((k, float(t), f"{names} inside the margin from its limit"))
         if run.clearance[k] < 0.0:
             collisions.append((k, float(t), f"penetration {-run.clearance[k]:.4f} m"))

@@ -198,7 +198,7 @@ def plan(args: argparse.Namespace) -> tuple[str, int]:
     """Plan and verify a job (``dampath.planning``); write its folder; exit 1 when the
     plant is infeasible (plan.json and report.md then say what blocked)."""
     from dampath.plan import PlanConfig
-    from dampath.plan_files import write_plan
+    from dampath.plan_files import plan_files, write_plan
     from dampath.planning import Planning
 
     path = as_path(args.config)
@@ -206,7 +206,8 @@ def plan(args: argparse.Namespace) -> tuple[str, int]:
     note = (lambda text: None) if args.quiet else _note
     planning = Planning(config, path, note, _progress(args.quiet))
     out = Path(args.out)
-    with result_folder(out, "plan", args.force, names=FLAGS) as staging:
+    writes = plan_files(planning)
+    with result_folder(out, "plan", args.force, names=FLAGS, writes=writes) as staging:
         outcome = planning.run()
         written = write_plan(staging, out, planning, outcome)
     text = (out / "report.md").read_text("utf-8").rstrip()

@@ -205,6 +205,11 @@ class PlanConfig(Model):
     search: SearchConfig = SearchConfig()
 
 
+def payload_file(segment: str) -> str:
+    """The name of a planned job's payload file for ``segment`` (beside its job files)."""
+    return f"payload_{segment}.yaml"
+
+
 def stage_time(poses: list[np.ndarray], speeds: SpeedsConfig | None, given: float) -> float:
     """A path segment's time (s): ``given``, or with ``speeds`` the time whose quintic
     profile's mean speed is the given one over the move from ``poses[0]`` to

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import yaml
 
+from dampath.plan import payload_file
 from dampath.planning import Outcome, Planning
 from dampath.report import finite
 
@@ -70,6 +71,13 @@ def job_text(planning: Planning, content: dict, out: Path, kind: str) -> str:
         job["robot"] = {**job["robot"], "urdf": relative(planning, out, job["robot"]["urdf"])}
     body = yaml.safe_dump(job, sort_keys=False, default_flow_style=None, width=120)
     return header(planning, kind, out) + body
+
+
+def plan_files(planning: Planning) -> tuple[str, ...]:
+    """Every file a plan may write into its folder: the job files, a payload file per
+    segment (``plan.payload_file``), plan.json and report.md."""
+    payloads = (payload_file(name) for name in planning.order)
+    return ("install.yaml", "remove.yaml", *payloads, "plan.json", "report.md")
 
 
 def write_plan(folder: Path, out: Path, planning: Planning, outcome: Outcome) -> list[str]:

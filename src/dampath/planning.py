@@ -58,6 +58,7 @@ from dampath.plan import (
     cut_segments,
     grip_payload,
     in_frame,
+    payload_file,
     segment_order,
     stage_time,
     take_pose,
@@ -250,7 +251,7 @@ class Planning:
             "start": {"seed": self.values(q)},
             "segments": {
                 name: {
-                    "payload": f"payload_{name}.yaml",
+                    "payload": payload_file(name),
                     "frame": config.seat.frame,
                     "xyz": seats[name][0],
                     "rpy": seats[name][1],
@@ -990,7 +991,7 @@ class Planning:
                 outcome.install = self.job_file(install, seats, grips, picks[0].seed)
                 outcome.remove = self.job_file(removal, seats, grips, self.park)
                 outcome.payloads = {
-                    f"payload_{n}.yaml": g.config.model_copy(update={"name": f"{n}_{g.name}"})
+                    payload_file(n): g.config.model_copy(update={"name": f"{n}_{g.name}"})
                     for n, g in grips.items()
                 }
                 outcome.choice = {

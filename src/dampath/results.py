@@ -60,16 +60,8 @@ WRITES = {
     ),
     "job": ("summary.json", "trajectory.npz", "viewer.html"),
     "bench": ("latest.json", "scaling_pairs.png", "scaling_joints.png", "service.json"),
-    "plan": (
-        "install.yaml",
-        "remove.yaml",
-        "plan.json",
-        "report.md",
-        *(
-            f"payload_{n}.yaml"
-            for n in ("side_1", "side_2", "centre", *(f"strip_{k}" for k in range(1, 8)))
-        ),
-    ),
+    "plan": ("install.yaml", "remove.yaml", "plan.json", "report.md"),  # and its payloads:
+    # a plan names them (``writes``, ``plan_files.plan_files``)
 }
 
 FileName = Annotated[str, pydantic.Field(min_length=1, max_length=255, pattern=r"^[^/\\\x00]+$")]
@@ -175,12 +167,14 @@ def check_out(
     force: bool = False,
     adds: tuple[str, ...] | None = None,
     names: dict[str, str] = NAMES,
+    writes: tuple[str, ...] | None = None,
 ) -> Survey | None:
     """Whether a run of ``kind`` may write into ``out``: a new or empty folder, or one that
     holds only a dampath run (and results folders of its own), or, with ``force``, any
     folder; with ``adds`` (the names of the files to add), a results folder of ``kind``,
-    whatever else it holds. Either way no file of a name to be written may be the user's.
-    None for a new folder; a ScenarioError otherwise, naming the parameters by ``names``."""
+    whatever else it holds. Either way no file of a name to be written (``writes``; default
+    ``WRITES[kind]``) may be the user's. None for a new folder; a ScenarioError otherwise,
+    naming the parameters by ``names``."""
     where = f"{names['out']} {str(out)!r}"
     if adds is not None:
         found = survey(out) if out.is_dir() else None
@@ -202,7 +196,8 @@ def check_out(
                 f"{where} holds files dampath did not write ({_names(found.foreign)}): "
                 f"choose another folder, or pass {names['force']} to write beside them"
             )
-    clash = sorted(set(found.foreign) & {*(WRITES[kind] if adds is None else adds), MARKER})
+    written = adds if adds is not None else writes if writes is not None else WRITES[kind]
+    clash = sorted(set(found.foreign) & {*written, MARKER})
     if clash:
         raise ScenarioError(
             f"{str(out)!r}: {_names(clash)} there {'is' if len(clash) == 1 else 'are'} "
@@ -242,6 +237,7 @@ def result_folder(
     force: bool = False,
     adds: tuple[str, ...] | None = None,
     names: dict[str, str] = NAMES,
+    writes: tuple[str, ...] | None = None,
 ) -> Iterator[Path]:
     """A staging folder to write a run of ``kind`` into, committed to ``out`` when the block
     ends normally (see the module docstring); on any error or interrupt before the commit
@@ -249,9 +245,10 @@ def result_folder(
     ended). Refused before the block (:func:`check_out`, then a folder that cannot be
     written) unless ``out`` can take the run. With ``adds`` (``dampath animate``: the names
     it may write), ``out`` must be a results folder of ``kind``; its files stay, and the
-    staged ones join them."""
+    staged ones join them. ``writes``: the names the run may write, when not
+    ``WRITES[kind]`` (a plan's payload files are named for its segments)."""
     out = Path(out)
-    check_out(out, kind, force, adds, names)
+    check_out(out, kind, force, adds, names, writes)
     created: list[Path] = []
     staging: Path | None = None
     try:
