@@ -52,6 +52,12 @@ class Verdict:
         failed = self.tracking or self.limits or self.collisions or self.unsolved
         return not (failed or self.loads)
 
+    @property
+    def clean(self) -> bool:
+        """Ok, with no tick under d_s and none inside the joints' margin: what a plan
+        requires of every run."""
+        return self.ok and not (self.below_safety or self.inside_margin)
+
     def first_problem(self) -> str:
         """One line naming the first failure, for the command line."""
         for kind, items in (

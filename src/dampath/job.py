@@ -517,15 +517,7 @@ def run_stage(
     of the solvers of stages without extra objectives, by method, scene and IK settings
     (a run resets its solver first; a planner's many short runs)."""
     scenario, objectives = job.scenario(k, begin.q)
-    key = (method, scenario.scene.digest(), scenario.ik_config.model_dump_json())
-    if solvers is not None and not objectives and key in solvers:
-        solver = solvers[key]
-    else:
-        solver = METHODS[method](
-            job.robot, scenario.scene, scenario.ik_config, objectives=objectives
-        )
-        if solvers is not None and not objectives:
-            solvers[key] = solver
+    solver = stage_solver(job.robot, scenario, method, objectives, solvers)
     shadow = None
     if shadowed:
         shadow = METHODS["working-set"](job.robot, scenario.scene, scenario.ik_config)
@@ -537,6 +529,25 @@ def run_stage(
     with (progress or no_progress)(f"{method} {name}", scenario.ticks) as bar:
         run = simulate(scenario, solver, begin, shadow, bar.update, halt)
     return scenario, run, judge(run, job.robot, scenario)
+
+
+def stage_solver(
+    robot: Robot,
+    scenario: Scenario,
+    method: str,
+    objectives: list[Posture] | None = None,
+    solvers: dict | None = None,
+) -> IKSolver:
+    """A solver of ``method`` for ``scenario`` with its extra ``objectives``: from the cache
+    ``solvers`` (by method, scene and IK settings) when it has no objectives and the cache
+    has one, else made (and kept there)."""
+    key = (method, scenario.scene.digest(), scenario.ik_config.model_dump_json())
+    if solvers is not None and not objectives and key in solvers:
+        return solvers[key]
+    solver = METHODS[method](robot, scenario.scene, scenario.ik_config, objectives=objectives or [])
+    if solvers is not None and not objectives:
+        solvers[key] = solver
+    return solver
 
 
 def prepare(scenario: Scenario, solver: IKSolver, shadow: IKSolver | None, q: np.ndarray) -> None:

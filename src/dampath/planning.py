@@ -49,7 +49,16 @@ from dampath.checks import Verdict
 from dampath.config import IKConfig, load, validate
 from dampath.dam import DamSegment, seat_depth, section_fit
 from dampath.errors import ConfigError, InputError, ScenarioError
-from dampath.job import Job, JobConfig, Progress, Resume, job_start, run_job, run_stage
+from dampath.job import (
+    Job,
+    JobConfig,
+    Progress,
+    Resume,
+    job_start,
+    run_job,
+    run_stage,
+    stage_solver,
+)
 from dampath.methods import METHODS
 from dampath.plan import (
     PlanConfig,
@@ -325,7 +334,7 @@ class Planning:
             self.record(where, False, str(exc))
             return None
         where["seconds"] = round(time.monotonic() - began, 3)
-        if verdict.ok and not (verdict.below_safety or verdict.inside_margin):
+        if verdict.clean:
             self.record(where, True, clearance_m=float(run.clearance.min()))
             return run
         self.record(where, False, **self.why(scenario, run, verdict))
@@ -365,10 +374,7 @@ class Planning:
             what = "under d_s" if verdict.below_safety else "inside the joints' margin"
             reason = f"{what} at tick {tick} (t = {problems[0][1]:.3f} s): {problems[0][2]}"
         q = run.q[tick + 1]
-        key = ("qp", scenario.scene.digest(), scenario.ik_config.model_dump_json())
-        probe = self._solvers.get(key) or METHODS["qp"](
-            self.robot, scenario.scene, scenario.ik_config
-        )
+        probe = stage_solver(self.robot, scenario, "qp", solvers=self._solvers)
         report = probe.distances(q)
         j = int(np.argmin(report.distance))
         tick_limits = scenario.ik_config.joint_limits  # the tick keeps its margin inside them
@@ -906,9 +912,7 @@ class Planning:
         extra: dict = {}
         for stage in ran:
             for run, verdict in zip(stage.runs, stage.verdicts, strict=True):
-                if not extra and not (
-                    verdict.ok and not (verdict.below_safety or verdict.inside_margin)
-                ):
+                if not extra and not (verdict.clean):
                     assert stage.scenario is not None
                     extra = {"stage": stage.config.name, **self.why(stage.scenario, run, verdict)}
         self.record(where, not problems, **{**extra, "reason": "; ".join(problems)})
