@@ -6,7 +6,8 @@ why) and the planning time of each.
 
 NAME is one of VARIANTS (default: all). Each variant's plant and plan are written into
 DIR/NAME/ (default: a temporary folder), planned there by `dampath plan`, and its row is
-added to benchmarks/results/plan_variants.json (a row of the same name replaced).
+added to benchmarks/results/plan_variants/plan_variants.json (a row of the same name
+replaced), a results folder of kind ``bench`` beside ``make bench``'s, written atomically.
 
 The mount moves in the world frame (m) or turns about the world's z at its base (rad). The
 channel head's bores pass through the bowl's centre (docs/scene.md), so a bore's axis
@@ -26,11 +27,12 @@ from pathlib import Path
 import yaml
 
 from dampath.cli import main as dampath
+from dampath.results import result_folder
 
 ROOT = Path(__file__).resolve().parents[1]
 PLAN = ROOT / "configs" / "plans" / "westinghouse_51.yaml"
 PLANT = ROOT / "configs" / "plants" / "westinghouse_51.yaml"
-RESULTS = ROOT / "benchmarks" / "results" / "plan_variants.json"
+RESULTS = ROOT / "benchmarks" / "results" / "plan_variants"  # a results folder of kind bench
 BOWL_RADIUS = 1.65  # m, the preset's bowl.inner_radius
 
 #: name -> (what, the change: ("base_xyz", axis, m) | ("base_yaw", rad) | (bore, m sideways))
@@ -98,15 +100,14 @@ def main(argv: list[str]) -> None:
     unknown = [a for a in argv if a not in VARIANTS]
     if unknown:
         raise SystemExit(f"unknown variant {unknown[0]!r}: one of {', '.join(VARIANTS)}")
-    rows = json.loads(RESULTS.read_text()) if RESULTS.exists() else []
+    table = RESULTS / "plan_variants.json"
+    rows = json.loads(table.read_text()) if table.exists() else []
     with tempfile.TemporaryDirectory() as scratch:
         for name in argv or list(VARIANTS):
             row = run(name, (out or Path(scratch)) / name)
             rows = [r for r in rows if r["name"] != name] + [row]
-            RESULTS.parent.mkdir(parents=True, exist_ok=True)
-            partial = RESULTS.with_suffix(".json.partial")
-            partial.write_text(json.dumps(rows, indent=1) + "\n")
-            partial.replace(RESULTS)
+            with result_folder(RESULTS, "bench", writes=("plan_variants.json",)) as staging:
+                (staging / "plan_variants.json").write_text(json.dumps(rows, indent=1) + "\n")
             answer = "planned" if row["ok"] else f"infeasible ({row['blocked']})"
             print(f"{name}: {answer} in {row['planning_s']:.0f} s", flush=True)
 

@@ -79,7 +79,8 @@ def test_bench_never_writes_over_a_file_it_did_not_write(tmp_path, capsys):
     """``--out`` is a results folder of kind ``bench``: a user's ``latest.json`` there is
     refused before anything is timed, even with --force, and left as it was; a user's
     other file is refused without --force and kept with it; the repository's own
-    ``benchmarks/results`` is one (with ``service/`` of bench_service.py inside)."""
+    ``benchmarks/results`` is one, and so is each folder inside it (``plan_variants/`` of
+    plan_variants.py, ``service/`` of bench_service.py)."""
     out = tmp_path / "mine"
     out.mkdir()
     (out / "latest.json").write_text("the user's")
@@ -93,8 +94,13 @@ def test_bench_never_writes_over_a_file_it_did_not_write(tmp_path, capsys):
     assert main([*args, "--out", str(out), "--force"]) == 0
     assert (out / "notes.txt").read_text() == "the user's"
     assert json.loads((out / "latest.json").read_text())["ticks"] == 12
-    found = survey(Path(__file__).resolve().parents[1] / "benchmarks" / "results")
-    assert found.kind == "bench" and found.foreign == () and found.nested == ("service",)
+    results = Path(__file__).resolve().parents[1] / "benchmarks" / "results"
+    found = survey(results)
+    assert found.kind == "bench" and found.foreign == ()
+    assert found.nested == ("plan_variants", "service")
+    for name in found.nested:
+        inside = survey(results / name)
+        assert inside.kind == "bench" and inside.foreign == () and inside.nested == (), name
 
 
 @pytest.mark.slow  # over 1.5 s: not in make test-fast
