@@ -187,14 +187,15 @@ def test_monitored_pairs_do_not_depend_on_the_tiling(tmp_path, scene, kaerot, en
     assert fine.names == engine.names
     bodies = [o.name for o in engine.body_objects()]
     parts = scene.part_names
-    links = [b for b in bodies if b not in ("dam_segment", "link6", "link7")]
+    links = [b for b in bodies if b not in ("dam_segment", "link6", "link7", "gripper")]
     expected = [f"{b}/{p}" for b in bodies for p in parts] + [f"dam_segment/{b}" for b in links]
-    chain = bodies[:-1]  # carriage, link1..7: two apart or more, but link5 / link7
-    expected += [
+    chain = bodies[:-1]  # carriage, link1..7, gripper (on link 7's joint)
+    joint = {name: k for k, name in enumerate(chain[:-1])} | {"gripper": 7}
+    expected += [  # two joints apart or more, but link5 / link7 (they touch everywhere)
         f"{a}/{b}"
         for i, a in enumerate(chain)
-        for b in chain[i + 2 :]
-        if (a, b) != ("link5", "link7")
+        for b in chain[i + 1 :]
+        if joint[b] - joint[a] >= 2 and (a, b) != ("link5", "link7")
     ]
     assert list(engine.names) == expected
 

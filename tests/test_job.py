@@ -77,9 +77,13 @@ def test_the_methods_agree_on_the_active_set_as_in_the_demo(job_run):
 
 @pytest.mark.slow  # the whole install and removal, both methods: minutes
 def test_payload_and_seated_segments_change_stage_by_stage(job_run):
-    """The payload is what the stage holds; the seated segments are parts of the scene; the
-    gripper rides only on the one it touches; every seated part is checked (a clearance)."""
+    """The payload is what the stage holds; the seated segments are parts of the scene, none
+    with riders: every robot body is checked against each (a clearance), the gripper's box
+    too. A segment just let go of (the release's first tick) or about to be taken (the
+    take's last) is the grip pad less the gripper's tip off the box: 20 - 15 = 5 mm (within
+    the tracking's 1 mm)."""
     job, _, stages, _ = job_run
+    gripped = []
     for stage in stages:
         scene, config = stage.scenario.scene, stage.config
         held = None if scene.payload is None else scene.payload.name
@@ -87,11 +91,16 @@ def test_payload_and_seated_segments_change_stage_by_stage(job_run):
         seated = {p.name: p for p in scene.parts if p.name.startswith("seated_")}
         assert set(seated) == {f"seated_{n}" for n in config.seated}
         for name, part in seated.items():
-            touched = name == f"seated_{config.touches}"
-            assert part.riders == (job.gripper if touched else frozenset())
+            assert part.riders == frozenset()
             for run in stage.runs:
                 assert run.clearance_by_part[name].min() >= 0.0
-    assert job.gripper == frozenset({"link7"})
+        for ending, tick in (("release and withdraw", 0), ("approach and take", -1)):
+            if config.name.endswith(ending):
+                gripped.append(config.segment)
+                for run in stage.runs:
+                    at_grip = run.clearance_by_part[f"seated_{config.segment}"][tick]
+                    assert at_grip == pytest.approx(0.005, abs=1e-3), (config.name, at_grip)
+    assert sorted(gripped) == sorted(job.config.segments)
 
 
 @pytest.mark.slow  # the whole install and removal, both methods: minutes
@@ -150,7 +159,7 @@ def test_a_stage_that_does_not_start_where_the_tool_is_is_refused():
     [
         ({"holds": "nothing"}, "unknown segment 'nothing'"),
         ({"transfer": [0.0] * 8}, "give a path or a transfer, not both"),
-        ({"touches": "side_2"}, "touches 'side_2', not seated"),
+        ({"touches": "side_2"}, "touches"),  # gone: the gripper is checked on every part
         ({"seated": ["side_1"]}, "'side_1' is held and seated"),
         (
             {"path": [{"time": 0.0, "xyz": [0, 0, 0]}, {"time": 0.0, "xyz": [0, 0, 0]}]},

@@ -9,7 +9,7 @@ import pytest
 
 import dampath
 from conftest import dh_frames, panda_urdf, trans
-from dampath.errors import RobotModelError
+from dampath.errors import ConfigError, RobotModelError
 from dampath.robots import (
     KAEROT_URDF,
     KaerotOptions,
@@ -17,6 +17,8 @@ from dampath.robots import (
     to_kaerot_notation,
     to_urdf,
 )
+from dampath.scenario import check_held
+from dampath.scene import Payload
 
 
 def random_qs(robot: dampath.Robot, rng: np.random.Generator, count: int) -> list[np.ndarray]:
@@ -94,7 +96,7 @@ def test_capsules_join_consecutive_joint_origins(kaerot, rng):
     pin.forwardKinematics(kaerot.model, data, q)
     pin.updateGeometryPlacements(kaerot.model, data, kaerot.geometry, gdata)
     ends = {f"link{i}": (frames[i][:3, 3], frames[i + 1][:3, 3]) for i in range(1, 6)}
-    ends["link7"] = (frames[7][:3, 3], (frames[7] @ trans(0, 0, 0.25))[:3, 3])
+    ends["link7"] = (frames[7][:3, 3], (frames[7] @ trans(0, 0, 0.25 + 0.015 - 0.10))[:3, 3])
     for k, obj in enumerate(kaerot.geometry.geometryObjects):
         if obj.name not in ends:
             continue
@@ -105,7 +107,63 @@ def test_capsules_join_consecutive_joint_origins(kaerot, rng):
         assert np.allclose(tips[0], expected[0], atol=1e-12)
         assert np.allclose(tips[1], expected[1], atol=1e-12)
     names = [o.name for o in kaerot.geometry.geometryObjects]
-    assert names == ["carriage", *[f"link{i}" for i in range(1, 8)]]
+    assert names == ["carriage", *[f"link{i}" for i in range(1, 8)], "gripper"]
+
+
+def test_the_gripper_is_a_box_past_link_7_that_ends_15_mm_beyond_the_tool_point(kaerot, rng):
+    """The gripper's box (0.07 x 0.03 x 0.10 m in the tool frame, its far face 15 mm past
+    the tool point): its corners against the independent DH product; it and link 7's
+    capsule lie inside the old link-7 capsule (radius 0.04 m, {7} to the tool point), so
+    no clearance but the gripped plate's can be smaller than with the old model."""
+    k = [o.name for o in kaerot.geometry.geometryObjects].index("gripper")
+    obj = kaerot.geometry.geometryObjects[k]
+    assert isinstance(obj.geometry, coal.Box) and obj.parentJoint == 8
+    assert np.allclose(2 * obj.geometry.halfSide, [0.07, 0.03, 0.10])
+    data, gdata = kaerot.model.createData(), pin.GeometryData(kaerot.geometry)
+    signs = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])
+    for q in random_qs(kaerot, rng, 20):
+        pin.forwardKinematics(kaerot.model, data, q)
+        pin.updateGeometryPlacements(kaerot.model, data, kaerot.geometry, gdata)
+        tool = dh_frames(q)[7] @ trans(0, 0, 0.25)
+        local = signs * [0.035, 0.015, 0.05] + [0.0, 0.0, 0.015 - 0.05]
+        expected = local @ tool[:3, :3].T + tool[:3, 3]
+        got = signs * obj.geometry.halfSide
+        got = np.array([gdata.oMg[k].act(c) for c in got])
+        assert np.allclose(got, expected, atol=1e-12)
+    corners = signs * [0.035, 0.015, 0.05] + [0.0, 0.0, 0.25 + 0.015 - 0.05]  # in {7}
+    radial = np.hypot(corners[:, 0], corners[:, 1])
+    assert radial.max() < 0.04 and corners[:, 2].min() >= 0.0
+    assert corners[:, 2].max() <= 0.25 + 0.04  # the old capsule's end cap
+
+
+def test_a_plate_held_20_mm_past_the_tool_point_is_5_mm_off_the_gripper(kaerot):
+    """The plan's grip pad (20 mm from the tool point to the plate's face) leaves 5 mm
+    between the gripper's tip and the plate; a pad of 10 mm puts the plate 5 mm deep in
+    the gripper, which a job refuses at load (check_held), naming the pair."""
+    q = 0.5 * (kaerot.limits.lower + kaerot.limits.upper)
+    box = coal.Box(0.75, 0.05, 0.25)  # a plate held by its edge, 0.25 m along tool z
+    k = [o.name for o in kaerot.geometry.geometryObjects].index("gripper")
+    obj = kaerot.geometry.geometryObjects[k]
+    for pad, gap in ((0.02, 0.005), (0.01, -0.005)):
+        placement = np.eye(4)
+        placement[2, 3] = pad + 0.125  # the plate's face pad past the tool point, along z
+        request, result = coal.DistanceRequest(), coal.DistanceResult()
+        tool = pin.SE3(kaerot.model.frames[kaerot.tool_frame_id].placement)
+        face = coal.distance(
+            obj.geometry,
+            coal.Transform3s(obj.placement),
+            box,
+            coal.Transform3s(tool * pin.SE3(placement)),
+            request,
+            result,
+        )
+        assert face == pytest.approx(gap, abs=1e-9)
+        payload = Payload("plate", np.array([0.75, 0.05, 0.25]), placement)
+        if gap > 0:
+            check_held(kaerot, payload, q, "here")
+        else:
+            with pytest.raises(ConfigError, match=r"0.0050 m deep in gripper"):
+                check_held(kaerot, payload, q, "here")
 
 
 def test_urdf_round_trip_gives_same_fk_and_shapes(kaerot, rng, tmp_path):
@@ -120,7 +178,10 @@ def test_urdf_round_trip_gives_same_fk_and_shapes(kaerot, rng, tmp_path):
         assert np.allclose(loaded.jacobian_base(q), kaerot.jacobian_base(q), atol=1e-12)
     for a, b in zip(loaded.geometry.geometryObjects, kaerot.geometry.geometryObjects, strict=True):
         assert type(a.geometry) is type(b.geometry)
-        assert a.geometry.radius == pytest.approx(b.geometry.radius)
+        if isinstance(b.geometry, coal.Box):
+            assert np.allclose(a.geometry.halfSide, b.geometry.halfSide)
+        else:
+            assert a.geometry.radius == pytest.approx(b.geometry.radius)
         assert a.placement.isApprox(b.placement, 1e-12)
 
 

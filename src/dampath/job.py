@@ -2,10 +2,11 @@
 installation: take a segment at the manway, carry it, seat it, release it, return.
 
 Every stage has its own scene: the plant, what the tool holds (``holds``, a segment or
-nothing) and the segments seated so far (``seated``), each a fixed part ``seated_<name>``;
-the gripper's bodies ride on the seated segment it ``touches`` (it has just let go of it, or
-is about to take it). A stage may lower the safety distance d_s (``safety_distance``, m:
-the last centimetres into a seat whose gap is smaller than d_s). A stage moves the tool
+nothing) and the segments seated so far (``seated``), each a fixed part ``seated_<name>``,
+checked against every robot body, the gripper's too (a plate just let go of or about to be
+taken is 5 mm off the gripper's box: ``docs/robot.md``, "The gripper"). A stage may lower
+the safety distance d_s (``safety_distance``, m: the last centimetres into a seat whose gap
+is smaller than d_s). A stage moves the tool
 along a ``path`` of waypoints (:class:`~dampath.path.ToolPath`, times from the stage's
 start), or makes a ``transfer`` to a configuration: a joint-space path planned around the
 obstacles (:mod:`dampath.planner`) that the tick follows, the tool on its forward
@@ -71,7 +72,6 @@ from dampath.scenario import (
     check_ticks,
     check_times,
     check_workspace,
-    gripper_bodies,
 )
 from dampath.scene import Part, Payload, PayloadConfig, Scene, Solid, pose_from_xyz_rpy
 from dampath.scenes import load_scene
@@ -118,7 +118,7 @@ class TransferConfig(Model):
 
 class StageConfig(Model):
     """One stage: its ``name``, the ``segment`` it works on (for the summary), what the
-    tool ``holds``, the segments ``seated``, the seated one the gripper ``touches``, an
+    tool ``holds``, the segments ``seated``, an
     optional ``safety_distance`` (m, in [0, 1]); and either a ``path`` (at least two tool
     waypoints, the first at time 0) or a ``transfer`` (a configuration, m and rad), with
     optionally its ``via`` configurations (a path planned before, ``dampath plan``'s: the
@@ -128,7 +128,6 @@ class StageConfig(Model):
     segment: Name
     holds: str | None = None
     seated: tuple[str, ...] = ()
-    touches: str | None = None
     safety_distance: bounded(0.0, 1.0) | None = None
     path: Annotated[tuple[WaypointConfig, ...], pydantic.Field(min_length=2)] | None = None
     transfer: tuple[bounded(-1000.0, 1000.0), ...] | None = None
@@ -149,8 +148,6 @@ class StageConfig(Model):
             )
         if self.holds is not None and self.holds in self.seated:
             raise ValueError(f"stage {self.name!r}: {self.holds!r} is held and seated")
-        if self.touches is not None and self.touches not in self.seated:
-            raise ValueError(f"stage {self.name!r}: touches {self.touches!r}, not seated")
         if self.path is not None:
             check_times(self.path)
         return self
@@ -176,7 +173,7 @@ class JobConfig(Model):
     def _known_segments(self) -> JobConfig:
         names: dict[str, int] = {}
         for k, stage in enumerate(self.stages):
-            for name in (stage.segment, stage.holds, stage.touches, *stage.seated):
+            for name in (stage.segment, stage.holds, *stage.seated):
                 if name is not None and name not in self.segments:
                     known = ", ".join(self.segments) or "none"
                     raise ValueError(f"stages[{k}]: unknown segment {name!r} (known: {known})")
@@ -247,7 +244,6 @@ class Job:
             for name, s in config.segments.items()
         }
         self.seated = {name: self.payloads[name].solid(pose) for name, pose in self.seats.items()}
-        self.gripper = gripper_bodies(self.robot)
         self.placed = self.robot.placed(self.plant.base_pose)
         self._plans: dict[int, list[np.ndarray]] = {}
         check_robot_in(self.robot, self.plant, str(source))
@@ -334,14 +330,7 @@ class Job:
 
     def scene(self, stage: StageConfig) -> Scene:
         """The plant with the stage's seated segments and payload."""
-        parts = tuple(
-            Part(
-                f"seated_{name}",
-                (self.seated[name],),
-                self.gripper if name == stage.touches else frozenset(),
-            )
-            for name in stage.seated
-        )
+        parts = tuple(Part(f"seated_{name}", (self.seated[name],)) for name in stage.seated)
         payload: Payload | None = None if stage.holds is None else self.payloads[stage.holds]
         return dataclasses.replace(self.plant, parts=(*self.plant.parts, *parts), payload=payload)
 

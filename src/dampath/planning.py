@@ -578,7 +578,6 @@ class Planning:
                 name,
                 [(config.seat.frame, seat_tool, 0.0), (config.seat.frame, pre, times.release)],
                 seated=[*seated, name],
-                touches=name,
                 safety_distance=ds["insert"],
             ),
         ]
@@ -778,7 +777,6 @@ class Planning:
                     name,
                     [(s.frame, pre, 0.0), (s.frame, seat_tool, config.times.insert)],
                     seated=remaining,
-                    touches=name,
                     safety_distance=ds[1],
                 ),
                 self.path_stage(

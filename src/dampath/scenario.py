@@ -178,30 +178,20 @@ class Scenario:
         return twist, pose
 
 
-def gripper_bodies(robot: Robot) -> frozenset[str]:
-    """The names of the collision bodies on the tool frame's joint (what grips)."""
-    joint = robot.model.frames[robot.tool_frame_id].parentJoint
-    return frozenset(o.name for o in robot.geometry.geometryObjects if o.parentJoint == joint)
-
-
 def check_held(robot: Robot, payload: Payload, q: object, where: str) -> None:
     """The payload held at the tool must be clear, at configuration ``q``, of every robot
-    body that the distance engine does not watch against it (those on the tool frame's
-    joint excepted: they grip it): the bodies on the joint before it, and those it would
-    touch at every configuration (:func:`dampath.distances.pairs.self_pairs`). Else a
-    ConfigError naming the pair and the depth (m)."""
+    body that the distance engine does not watch against it: those on the tool frame's
+    joint (the gripper: the plate rests off its box, ``docs/robot.md``), those on the joint
+    before it, and those it would touch at every configuration
+    (:func:`dampath.distances.pairs.self_pairs`). Else a ConfigError naming the pair and the
+    depth (m)."""
     q = robot.check_within_limits(q, where)
     geometry = robot.geometry.copy()
     geometry.addGeometryObject(payload_object(robot, payload))
     held = geometry.ngeoms - 1
     bodies = [geometry.geometryObjects[i] for i in range(geometry.ngeoms)]
     watched = {b for a, b in self_pairs(robot, bodies, held) if a == held}
-    grip = gripper_bodies(robot)
-    unwatched = [
-        b
-        for b in range(held)
-        if b not in watched and bodies[b].parentJoint != 0 and bodies[b].name not in grip
-    ]
+    unwatched = [b for b in range(held) if b not in watched and bodies[b].parentJoint != 0]
     for b in unwatched:
         geometry.addCollisionPair(pin.CollisionPair(held, b))
     if not unwatched:

@@ -71,6 +71,12 @@ class KaerotOptions:
     - ``mount_xyz`` (m), ``mount_rpy`` (rad): pose of arm frame {0} on the carriage.
     - ``tool_xyz`` (m), ``tool_rpy`` (rad): pose of the tool (nozzle-dam grip point) in {7}.
     - ``link_radius`` (m): radius of the capsule around each link, an estimate.
+    - ``gripper_size`` (m, x y z in the tool frame) and ``gripper_tip`` (m along tool z past
+      the tool point): the box that encloses the gripper's open jaws, ESTIMATES. Its far
+      face is the tip; link 7's capsule runs from {7} to the centre of its near face (the
+      palm). With a plan's grip pad of 20 mm the tip stays 5 mm off the plate's face, so a
+      plate just let go of, or about to be taken, is checked like any other part
+      (``docs/robot.md``, "The gripper").
     - ``joint_speed`` (rad/s, joints 1..7) and ``platform_speed`` (m/s): the velocity
       limits, estimates (``docs/robot.md``, "Velocity limits").
     - ``link_mass`` (kg): each link's mass, uniform along its capsule's axis; ESTIMATES
@@ -90,6 +96,8 @@ class KaerotOptions:
     link_radius: dict[str, float] = field(
         default_factory=lambda: per_link(0.10, 0.08, 0.07, 0.06, 0.05, 0.05, 0.05, 0.04)
     )
+    gripper_size: tuple[float, float, float] = (0.07, 0.03, 0.10)
+    gripper_tip: float = 0.015
     joint_speed: tuple[float, ...] = (1.5, 1.5, 1.5, 1.5, 2.0, 2.0, 2.0)
     platform_speed: float = 0.5
     link_mass: dict[str, float] = field(
@@ -103,6 +111,11 @@ class KaerotOptions:
             value = np.asarray(getattr(self, name), dtype=float)
             if value.shape != (3,) or not np.isfinite(value).all():
                 raise RobotModelError(f"{name} must be 3 finite numbers, got {getattr(self, name)}")
+        size = np.asarray(self.gripper_size, dtype=float)
+        if size.shape != (3,) or not np.all(np.isfinite(size) & (size > 0.0) & (size < 1.0)):
+            raise RobotModelError(f"gripper_size must be 3 lengths in (0, 1) m, got {size}")
+        if not -0.5 < self.gripper_tip < 0.5:
+            raise RobotModelError(f"gripper_tip must be in (-0.5, 0.5) m, got {self.gripper_tip}")
         axis = np.asarray(self.platform_axis, dtype=float)
         if axis.shape != (3,) or not np.all(np.isfinite(axis)) or np.linalg.norm(axis) < 1e-9:
             raise RobotModelError(f"platform_axis must be a non-zero 3-vector, got {axis}")
@@ -266,11 +279,28 @@ def capsule_between(
     return coal.Capsule(radius, length), pin.SE3(rot, centre)
 
 
+def gripper_box(options: KaerotOptions) -> tuple[coal.Box, pin.SE3, np.ndarray]:
+    """The gripper's box, its placement in {7}, and the palm (3,): the centre of its near
+    face in {7} (m), where link 7's capsule ends."""
+    tool = pin.SE3(pin.rpy.rpyToMatrix(*options.tool_rpy), np.array(options.tool_xyz))
+    size = np.asarray(options.gripper_size, dtype=float)
+    centre = tool.act(np.array([0.0, 0.0, options.gripper_tip - 0.5 * size[2]]))
+    palm = tool.act(np.array([0.0, 0.0, options.gripper_tip - size[2]]))
+    return coal.Box(*size), pin.SE3(tool.rotation, centre), palm
+
+
 def build_geometry(model: pin.Model, options: KaerotOptions) -> pin.GeometryModel:
-    """Collision capsules, one per link, sized from the link lengths (radii are estimates)."""
+    """Collision capsules, one per link, sized from the link lengths (radii are estimates),
+    link 7's ending at the palm, and the gripper's box on joint 7 (``gripper``)."""
     geometry = pin.GeometryModel()
+    jaws, jaws_placement, palm = gripper_box(options)
     for k, (link, (p0, p1)) in enumerate(link_segments(model, options).items()):
-        shape, placement = capsule_between(p0, p1, options.link_radius[link])
+        end = palm if link == LINK_NAMES[-1] else p1
+        shape, placement = capsule_between(p0, end, options.link_radius[link])
         frame = model.getFrameId(link)
         geometry.addGeometryObject(pin.GeometryObject(link, k + 1, frame, placement, shape))
+    flange = model.getFrameId(LINK_NAMES[-1])
+    geometry.addGeometryObject(
+        pin.GeometryObject("gripper", len(LINK_NAMES), flange, jaws_placement, jaws)
+    )
     return geometry

@@ -64,7 +64,8 @@
     <limit lower="-3.141592653589793" upper="0.0" effort="1000" velocity="2.0"/>
   </joint>
   <link name="link7">
-    <collision><origin xyz="0.0 0.0 0.125" rpy="0.0 0.0 0.0"/><geometry><cylinder radius="0.04" length="0.25"/></geometry></collision>
+    <collision><origin xyz="0.0 0.0 0.08249999999999999" rpy="0.0 0.0 0.0"/><geometry><cylinder radius="0.04" length="0.16499999999999998"/></geometry></collision>
+    <collision><origin xyz="0.0 0.0 0.215" rpy="0.0 0.0 0.0"/><geometry><box size="0.07 0.03 0.1"/></geometry></collision>
   </link>
   <joint name="joint7" type="revolute">
     <parent link="link6"/><child link="link7"/>

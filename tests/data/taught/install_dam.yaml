@@ -52,7 +52,6 @@ stages:
   - name: side_1 release and withdraw
     segment: side_1
     seated: [side_1]
-    touches: side_1
     safety_distance: 0.001
     path:
       - {time: 0, frame: nozzle, xyz: [-0.162635, -0.281691, 0.258], rpy: [0.0, 0.0, -1.308997]}
@@ -82,7 +81,6 @@ stages:
   - name: side_2 release and withdraw
     segment: side_2
     seated: [side_1, side_2]
-    touches: side_2
     safety_distance: 0.001
     path:
       - {time: 0, frame: nozzle, xyz: [0.162635, 0.281691, 0.258], rpy: [0.0, 0.0, 1.832596]}
@@ -112,7 +110,6 @@ stages:
   - name: centre release and withdraw
     segment: centre
     seated: [side_1, side_2, centre]
-    touches: centre
     safety_distance: 0.001
     path:
       - {time: 0, frame: nozzle, xyz: [-0.064705, 0.241481, 0.258], rpy: [0.0, 0.0, 1.832596]}

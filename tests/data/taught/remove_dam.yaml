@@ -37,7 +37,6 @@ stages:
   - name: centre approach and take
     segment: centre
     seated: [side_1, side_2, centre]
-    touches: centre
     safety_distance: 0.001
     path:
       - {time: 0, frame: nozzle, xyz: [-0.064705, 0.241481, 0.125], rpy: [0.0, 0.0, 1.832596]}
@@ -76,7 +75,6 @@ stages:
   - name: side_2 approach and take
     segment: side_2
     seated: [side_1, side_2]
-    touches: side_2
     safety_distance: 0.001
     path:
       - {time: 0, frame: nozzle, xyz: [0.162635, 0.281691, 0.125], rpy: [0.0, 0.0, 1.832596]}
@@ -115,7 +113,6 @@ stages:
   - name: side_1 approach and take
     segment: side_1
     seated: [side_1]
-    touches: side_1
     safety_distance: 0.001
     path:
       - {time: 0, frame: nozzle, xyz: [-0.162635, -0.281691, 0.125], rpy: [0.0, 0.0, -1.308997]}
