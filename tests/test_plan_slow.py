@@ -49,6 +49,8 @@ def test_the_plan_is_written_only_verified(planned):
         assert figures["fraction_same_sets"] == 1.0
     job = Job.from_yaml(here / "out" / "install.yaml")
     assert job.ik.joint_limits.margin_rad == pytest.approx(math.radians(2.0), abs=1e-4)
+    first = (here / "out" / "payload_plate.yaml").read_text().splitlines()[0]
+    assert "as the plan's dam gives it" in first and "cut" not in first  # a given dam
 
 
 def test_the_job_reports_no_clearance_an_independent_engine_does_not_confirm(planned):

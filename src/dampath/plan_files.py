@@ -91,10 +91,13 @@ def write_plan(folder: Path, out: Path, planning: Planning, outcome: Outcome) ->
         ):
             (folder / name).write_text(job_text(planning, content, out, kind), "utf-8")
             written.append(name)
+        origin = (
+            "as the plan's dam gives it (the grip the plan chose)"
+            if planning.config.dam.cut is None
+            else "cut by dampath plan (docs/plants.md, The dam)"
+        )
         for name, payload in outcome.payloads.items():
-            text = (
-                "# A dam segment's plate and grip, cut by dampath plan (docs/plants.md, The dam)\n"
-            )
+            text = f"# A dam segment's plate and grip, {origin}\n"
             text += yaml.safe_dump(
                 payload.model_dump(mode="json", exclude_none=True),
                 sort_keys=False,
