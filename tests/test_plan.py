@@ -236,3 +236,26 @@ def test_a_users_file_of_a_payload_name_is_refused_before_the_search(tmp_path, m
     err = capsys.readouterr().err
     assert code != 0 and "payload_plate.yaml" in err and "never replaces" in err
     assert (out / "payload_plate.yaml").read_text() == "mine\n"
+
+
+@pytest.mark.slow  # over 1.5 s: not in make test-fast
+def test_a_search_that_spends_its_budget_stops_and_says_so(tmp_path, capsys):
+    """``search.candidates`` 3 on the plant of boxes (its plan takes 19): the search stops
+    at the third candidate with exit 1 and no job, plan.json says the budget was spent and
+    lists the 3, report.md says that no plan was found within it (not that none exists)."""
+    from slot_plant import write_plate_plan
+
+    path = write_plate_plan(tmp_path, CONFIGS / "ik_job.yaml")
+    data = yaml.safe_load(path.read_text())
+    data["search"]["candidates"] = 3
+    path.write_text(yaml.safe_dump(data))
+    out = tmp_path / "out"
+    code = main(["plan", str(path), "--out", str(out), "--quiet"])
+    captured = capsys.readouterr()
+    assert code == 1 and "no plan within the search's budget" in captured.out
+    assert not (out / "install.yaml").exists() and not (out / "remove.yaml").exists()
+    record = json.loads((out / "plan.json").read_text())
+    assert record["ok"] is False and record["budget_spent"] is True
+    assert len(record["candidates"]) == 3 and record["blocked"] in record["candidates"]
+    report = (out / "report.md").read_text()
+    assert "budget of 3 candidates" in report and "Infeasible" not in report

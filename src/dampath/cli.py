@@ -196,7 +196,8 @@ def job(args: argparse.Namespace) -> tuple[str, int]:
 
 def plan(args: argparse.Namespace) -> tuple[str, int]:
     """Plan and verify a job (``dampath.planning``); write its folder; exit 1 when the
-    plant is infeasible (plan.json and report.md then say what blocked)."""
+    plant is infeasible or the search's budget is spent (plan.json and report.md then say
+    what blocked)."""
     from dampath.plan import PlanConfig
     from dampath.plan_files import plan_files, write_plan
     from dampath.planning import Planning
@@ -212,6 +213,8 @@ def plan(args: argparse.Namespace) -> tuple[str, int]:
         written = write_plan(staging, out, planning, outcome)
     text = (out / "report.md").read_text("utf-8").rstrip()
     text += "\nwritten: " + ", ".join(str(out / name) for name in written)
+    if outcome.budget_spent:
+        return text + "\ndampath: no plan within the search's budget (report.md)", 1
     if not outcome.ok:
         return text + "\ndampath: plan infeasible (report.md says what blocked)", 1
     return text, 0

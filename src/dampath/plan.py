@@ -170,8 +170,10 @@ class SearchConfig(Model):
     """The search: its random ``seed``, the screening ``rate_hz`` (Hz, in [50, 1000]), the
     IK ``ik_seeds`` per take pose (1 to 200), the take ``configurations`` tried per pose
     (1 to 10), the transfer seeds tried (``transfer_seeds``, 1 to 10) with a budget of
-    ``transfer_checks`` configurations each (OMPL's, ``planner.Planner``) and the
-    ``verifications`` (1 to 5) at the job's rate before the plan gives up."""
+    ``transfer_checks`` configurations each (OMPL's, ``planner.Planner``), the
+    ``verifications`` (1 to 5) at the job's rate before the plan gives up, and its budget
+    of ``candidates`` (1 to 100,000 screened or run): a search that spends it stops, and
+    its answer says that no plan was found within the budget, not that none exists."""
 
     seed: Annotated[int, pydantic.Field(ge=0)] = 0
     rate_hz: bounded(50.0, 1000.0) = 200.0
@@ -180,6 +182,7 @@ class SearchConfig(Model):
     transfer_seeds: Annotated[int, pydantic.Field(ge=1, le=10)] = 2
     transfer_checks: Annotated[int, pydantic.Field(ge=1000, le=10_000_000)] = 100_000
     verifications: Annotated[int, pydantic.Field(ge=1, le=5)] = 2
+    candidates: Annotated[int, pydantic.Field(ge=1, le=100_000)] = 3000
 
 
 class PlanConfig(Model):

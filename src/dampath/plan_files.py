@@ -122,6 +122,7 @@ def plan_record(planning: Planning, outcome: Outcome) -> dict:
         "ok": outcome.ok,
         "choice": outcome.choice,
         "blocked": outcome.blocked,
+        "budget_spent": outcome.budget_spent,
         "phases_s": outcome.phases,
         "verification": {kind: figures(s) for kind, s in outcome.verified.items()},
         "candidates": outcome.candidates,
@@ -195,8 +196,13 @@ def report(planning: Planning, outcome: Outcome) -> str:
             )
     else:
         b = outcome.blocked or {}
+        budget = planning.config.search.candidates
         lines += [
-            "**Infeasible: no job was written.**",
+            f"**No plan within the search's budget of {budget} candidates "
+            "(`search.candidates`): no job was written.** The search stopped there; a "
+            "larger budget may find one."
+            if outcome.budget_spent
+            else "**Infeasible: no job was written.**",
             "",
             f"What blocked (the candidate that got furthest): phase {b.get('phase')}, segment "
             f"{b.get('segment')}, stage {b.get('stage')!r}: {b.get('reason')}.",

@@ -124,8 +124,9 @@ class Pick:
 class Outcome:
     """What a plan found: ``ok``; the job files' contents (``install``, ``remove``) and the
     payload files by name, when ok; every candidate tried (``candidates``), the one that
-    got furthest when nothing passed (``blocked``), the seconds per phase (``phases``) and
-    the verification's summaries."""
+    got furthest when nothing passed (``blocked``), whether the search stopped at its
+    budget of candidates (``budget_spent``), the seconds per phase (``phases``) and the
+    verification's summaries."""
 
     ok: bool = False
     install: dict | None = None
@@ -133,6 +134,7 @@ class Outcome:
     payloads: dict[str, PayloadConfig] = field(default_factory=dict)
     candidates: list[dict] = field(default_factory=list)
     blocked: dict | None = None
+    budget_spent: bool = False
     phases: dict[str, float] = field(default_factory=dict)
     verified: dict[str, dict] = field(default_factory=dict)
     choice: dict = field(default_factory=dict)
@@ -313,8 +315,13 @@ class Planning:
             self.outcome.phases[name] += time.monotonic() - began
 
     def record(self, where: dict, passed: bool, reason: str = "", **more: Any) -> dict:
+        """Append a candidate's row; a :class:`BudgetSpent` once the search (not the
+        verification) has recorded ``search.candidates`` rows."""
         row = {**where, "ok": passed, "reason": reason, **more}
         self.outcome.candidates.append(row)
+        spent = len(self.outcome.candidates) >= self.config.search.candidates
+        if spent and where.get("phase") != "verification":
+            raise BudgetSpent
         return row
 
     def attempt(
@@ -941,7 +948,19 @@ class Planning:
         return good and passed
 
     def run(self) -> Outcome:
-        """Search, then verify; the outcome (see the module docstring)."""
+        """Search, then verify; the outcome (see the module docstring). A search that
+        spends its budget of candidates stops there: not ok, ``budget_spent``, and
+        ``blocked`` the candidate that got furthest."""
+        try:
+            return self.search()
+        except BudgetSpent:
+            self.outcome.budget_spent = True
+            self.outcome.blocked = furthest(self.outcome.candidates, self.order)
+            self.note(f"the search's budget of {self.config.search.candidates} candidates spent")
+            return self.outcome
+
+    def search(self) -> Outcome:
+        """The search over the dam's rolls, each plan found verified (:meth:`run`)."""
         outcome = self.outcome
         for name in self.order:
             size = sorted(self.grips[name][0].payload.size)  # its section: the two least
@@ -1030,6 +1049,10 @@ def _verify_forked() -> tuple[bool, dict | None, dict]:
     planning.note = lambda text: None
     passed = planning.verify(kind, *args)
     return passed, planning.outcome.verified.get(kind), planning.outcome.candidates[-1]
+
+
+class BudgetSpent(Exception):  # noqa: N818 - a signal that ends the search, not an error
+    """The search has recorded its budget of candidates (``search.candidates``)."""
 
 
 def furthest(candidates: list[dict], order: list[str]) -> dict | None:

@@ -35,7 +35,6 @@ stages:
   segment: side_1
   holds: side_1
   seated: []
-  touches: null
   safety_distance: 0.02
   path:
   - time: 0.0
@@ -52,7 +51,6 @@ stages:
   segment: side_1
   holds: side_1
   seated: []
-  touches: null
   safety_distance: 0.02
   path:
   - time: 0.0
@@ -73,7 +71,6 @@ stages:
   segment: side_1
   holds: side_1
   seated: []
-  touches: null
   safety_distance: 0.001
   path:
   - time: 0.0
@@ -90,7 +87,6 @@ stages:
   segment: side_1
   holds: null
   seated: [side_1]
-  touches: side_1
   safety_distance: 0.001
   path:
   - time: 0.0
@@ -107,23 +103,22 @@ stages:
   segment: side_1
   holds: null
   seated: [side_1]
-  touches: null
   safety_distance: 0.02
   path: null
   transfer: [1.0e-09, 0.349184074, -0.113951836, 1.525093598, 0.958501448, -0.692396897, -1.144802253, 0.018547049]
   via:
-  - [0.058062866, -1.035442691, 1.668449624, -1.592912392, -1.121289646, -1.287714192, -0.895782154, 2.082572112]
-  - [0.040592891, -1.280340058, 1.739677264, -2.08161071, -0.003779605, -1.23230696, -0.494774314, 1.610914532]
-  - [0.050147705, -1.353158463, 1.708575465, -1.861015843, 0.738675059, -0.7861618, -0.465327628, 1.261778886]
-  - [0.068661035, -1.388883923, 1.644310097, -1.409800421, 1.48741368, -0.164518031, -0.53504731, 0.894680268]
-  - [0.081677546, -0.799865121, 0.778836716, 0.246348328, 1.351206739, -0.58425586, -1.000941731, 0.838513796]
-  - [0.170208523, -0.602029196, 0.035804301, 1.253922039, 1.065291414, -1.679730623, -0.743959916, 0.535167464]
-  - [0.103403811, -0.01877801, 0.665054896, 1.607394003, 1.052165411, -1.533824553, -1.020353908, 1.212274431]
+  - [0.053868175, -1.070592774, 1.67344854, -1.578141936, -0.854022791, -1.206028297, -0.801551355, 1.953593067]
+  - [0.085803474, -1.209247045, 1.661878106, -1.907395215, -0.380733189, -1.012983519, -1.056197835, 1.826691623]
+  - [0.074983396, -1.314675857, 1.682377648, -1.95232555, 0.308623745, -0.845518755, -0.811971913, 1.504203483]
+  - [0.07359393, -1.330984569, 1.67401154, -1.833094763, 0.567686496, -0.695855176, -0.751112173, 1.370248522]
+  - [0.071407276, -1.276194939, 1.45791587, -1.047831061, 1.449343084, -0.249275268, -0.650481927, 0.898209881]
+  - [0.081848308, -0.847758584, 0.749256869, 0.328353433, 1.304601096, -0.571516896, -1.089357002, 0.911629244]
+  - [0.092280965, -0.961565765, 0.566837357, 1.18202272, 0.944217056, -0.763504444, -1.637086002, 1.503608325]
+  - [0.101999238, -0.472662156, 0.588223813, 1.612740179, 0.922235081, -1.241518506, -1.421394347, 1.492604184]
 - name: side_2 take and pull out
   segment: side_2
   holds: side_2
   seated: [side_1]
-  touches: null
   safety_distance: 0.02
   path:
   - time: 0.0
@@ -140,7 +135,6 @@ stages:
   segment: side_2
   holds: side_2
   seated: [side_1]
-  touches: null
   safety_distance: 0.02
   path:
   - time: 0.0
@@ -161,7 +155,6 @@ stages:
   segment: side_2
   holds: side_2
   seated: [side_1]
-  touches: null
   safety_distance: 0.001
   path:
   - time: 0.0
@@ -178,7 +171,6 @@ stages:
   segment: side_2
   holds: null
   seated: [side_1, side_2]
-  touches: side_2
   safety_distance: 0.001
   path:
   - time: 0.0
@@ -195,7 +187,6 @@ stages:
   segment: side_2
   holds: null
   seated: [side_1, side_2]
-  touches: null
   safety_distance: 0.02
   path: null
   transfer: [0.147629796, 0.313987603, -0.344237795, 1.667560388, 1.150808157, -0.745195331, -1.050866624, 0.07618745]
@@ -207,7 +198,6 @@ stages:
   segment: centre
   holds: centre
   seated: [side_1, side_2]
-  touches: null
   safety_distance: 0.02
   path:
   - time: 0.0
@@ -224,7 +214,6 @@ stages:
   segment: centre
   holds: centre
   seated: [side_1, side_2]
-  touches: null
   safety_distance: 0.02
   path:
   - time: 0.0
@@ -245,7 +234,6 @@ stages:
   segment: centre
   holds: centre
   seated: [side_1, side_2]
-  touches: null
   safety_distance: 0.001
   path:
   - time: 0.0
@@ -262,7 +250,6 @@ stages:
   segment: centre
   holds: null
   seated: [side_1, side_2, centre]
-  touches: centre
   safety_distance: 0.001
   path:
   - time: 0.0
@@ -279,7 +266,6 @@ stages:
   segment: centre
   holds: null
   seated: [side_1, side_2, centre]
-  touches: null
   safety_distance: 0.02
   path: null
   transfer: [0.147629796, 0.313987603, -0.344237795, 1.667560388, 1.150808157, -0.745195331, -1.050866624, 0.07618745]
