@@ -2,12 +2,15 @@
 with its plant changed by one tolerance, the answer (planned and verified, or infeasible and
 why) and the planning time of each.
 
-    .venv/bin/python benchmarks/plan_variants.py [NAME ...] [--out DIR]
+    .venv/bin/python benchmarks/plan_variants.py [NAME ...] [--out DIR] [--candidates N]
 
-NAME is one of VARIANTS (default: all). Each variant's plant and plan are written into
-DIR/NAME/ (default: a temporary folder), planned there by `dampath plan`, and its row is
-added to benchmarks/results/plan_variants/plan_variants.json (a row of the same name
-replaced), a results folder of kind ``bench`` beside ``make bench``'s, written atomically.
+NAME is one of VARIANTS (default: all). ``--candidates N`` sets the search's budget
+(``search.candidates``; default: the plan's): a variant that spends it is recorded as no
+plan within the budget (``budget_spent``), not as infeasible. Each variant's plant and
+plan are written into DIR/NAME/ (default: a temporary folder), planned there by `dampath
+plan`, and its row is added to benchmarks/results/plan_variants/plan_variants.json (a
+row of the same name replaced), a results folder of kind ``bench`` beside ``make
+bench``'s, written atomically.
 
 The mount moves in the world frame (m) or turns about the world's z at its base (rad). The
 channel head's bores pass through the bowl's centre (docs/scene.md), so a bore's axis
@@ -66,13 +69,15 @@ def perturbed(change: tuple) -> dict:
     return data
 
 
-def run(name: str, folder: Path) -> dict:
+def run(name: str, folder: Path, budget: int | None = None) -> dict:
     what, change = VARIANTS[name]
     folder.mkdir(parents=True, exist_ok=True)
     (folder / "plant.yaml").write_text(yaml.safe_dump(perturbed(change), sort_keys=False))
     plan = yaml.safe_load(PLAN.read_text())
     plan["scene"] = "plant.yaml"
     plan["ik"] = str((PLAN.parent / plan["ik"]).resolve())  # the plan's own IK file
+    if budget is not None:
+        plan.setdefault("search", {})["candidates"] = budget
     (folder / "plan.yaml").write_text(yaml.safe_dump(plan, sort_keys=False))
     began = time.monotonic()
     code = dampath(["plan", str(folder / "plan.yaml"), "--out", str(folder / "job"), "--quiet"])
@@ -84,6 +89,8 @@ def run(name: str, folder: Path) -> dict:
         "exit": code,
         "ok": record["ok"],
         "blocked": record.get("blocked"),
+        "budget_spent": record.get("budget_spent", False),
+        "budget": budget,
         "choice": record.get("choice"),
         "candidates": len(record["candidates"]),
         "verification": record.get("verification"),
@@ -92,10 +99,14 @@ def run(name: str, folder: Path) -> dict:
 
 
 def main(argv: list[str]) -> None:
-    out = None
+    out, budget = None, None
     if "--out" in argv:
         k = argv.index("--out")
         out = Path(argv[k + 1])
+        argv = argv[:k] + argv[k + 2 :]
+    if "--candidates" in argv:
+        k = argv.index("--candidates")
+        budget = int(argv[k + 1])
         argv = argv[:k] + argv[k + 2 :]
     unknown = [a for a in argv if a not in VARIANTS]
     if unknown:
@@ -104,11 +115,13 @@ def main(argv: list[str]) -> None:
     rows = json.loads(table.read_text()) if table.exists() else []
     with tempfile.TemporaryDirectory() as scratch:
         for name in argv or list(VARIANTS):
-            row = run(name, (out or Path(scratch)) / name)
+            row = run(name, (out or Path(scratch)) / name, budget)
             rows = [r for r in rows if r["name"] != name] + [row]
             with result_folder(RESULTS, "bench", writes=("plan_variants.json",)) as staging:
                 (staging / "plan_variants.json").write_text(json.dumps(rows, indent=1) + "\n")
             answer = "planned" if row["ok"] else f"infeasible ({row['blocked']})"
+            if row["budget_spent"]:
+                answer = f"no plan within {budget} candidates ({row['blocked']})"
             print(f"{name}: {answer} in {row['planning_s']:.0f} s", flush=True)
 
 
