@@ -147,3 +147,44 @@ def test_bad_scene_files_give_one_line(tmp_path, text, message):
 def test_missing_scene_file():
     with pytest.raises(ConfigError, match="cannot read"):
         load_scene(CONFIGS / "no_such_scene.yaml")
+
+
+def test_payload_clearance_is_the_least_distance_over_every_solid(scene, rng):
+    """payload_clearance measures the solids nearest bound first and stops at the first
+    bound not below what it found: over random poses in and around the channel head (inside
+    parts too), it returns the part and the distance of a plain loop over every solid by
+    coal, within 1e-12 m."""
+    import coal
+
+    from dampath.distances import convex_shape, payload_clearance
+
+    assert scene.payload is not None
+    box = coal.Box(*scene.payload.size)
+    twins = [(p.name, convex_shape(s)) for p in scene.parts for s in p.solids]
+    centre = scene.frame("nozzle")[:3, 3]
+    negative = 0
+    for _ in range(60):
+        pose = pose_from_xyz_rpy(centre + rng.uniform(-1.8, 1.8, 3), rng.uniform(-3, 3, 3))
+        placed = pose @ scene.payload.placement
+        transform = coal.Transform3s(placed[:3, :3], placed[:3, 3])
+        plain = min(
+            (
+                coal.distance(
+                    box,
+                    transform,
+                    twin,
+                    coal.Transform3s(),
+                    coal.DistanceRequest(),
+                    coal.DistanceResult(),
+                ),
+                name,
+            )
+            for name, twin in twins
+        )
+        part, distance = payload_clearance(scene, pose)
+        assert distance == pytest.approx(plain[0], abs=1e-12)
+        negative += distance < 0.0
+        if distance != plain[0]:
+            continue
+        assert part == plain[1] or distance == pytest.approx(0.0, abs=1e-9)
+    assert 0 < negative < 60  # the poses reach inside the parts and out of them

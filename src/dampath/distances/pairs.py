@@ -97,25 +97,33 @@ def self_pairs(
 def _always_touching(
     robot: Robot, bodies: list[pin.GeometryObject], pairs: list[tuple[int, int]], samples: int
 ) -> list[bool]:
-    """Per pair, whether its bodies overlap at every sampled configuration (seeded)."""
+    """Per pair, whether its bodies overlap at every sampled configuration (seeded). A
+    pair found apart once is not measured again: after the first samples only the pairs
+    that touch everywhere are left (the same answer, a fraction of the work)."""
     if not pairs:
         return []
     geometry = pin.GeometryModel()
     for obj in bodies:
         geometry.addGeometryObject(obj.copy())
-    for a, b in pairs:
-        geometry.addCollisionPair(pin.CollisionPair(a, b))
-    data, geometry_data = robot.model.createData(), pin.GeometryData(geometry)
+    data = robot.model.createData()
     rng = np.random.default_rng(0)
     low, high = robot.limits.lower, robot.limits.upper
-    always = np.ones(len(pairs), dtype=bool)
+    left = list(range(len(pairs)))  # the pairs that have touched at every sample so far
+    measured: list[int] = []
     for _ in range(samples):
+        if measured != left:
+            geometry.removeAllCollisionPairs()
+            for k in left:
+                geometry.addCollisionPair(pin.CollisionPair(*pairs[k]))
+            geometry_data, measured = pin.GeometryData(geometry), list(left)
         q = rng.uniform(low, high)
         pin.computeDistances(robot.model, data, geometry, geometry_data, q)
-        always &= np.array([r.min_distance <= 0.0 for r in geometry_data.distanceResults])
-        if not always.any():
+        results = geometry_data.distanceResults
+        left = [k for k, r in zip(measured, results, strict=True) if r.min_distance <= 0.0]
+        if not left:
             break
-    return always.tolist()
+    kept = set(left)
+    return [k in kept for k in range(len(pairs))]
 
 
 def build_pairs(

@@ -3,6 +3,7 @@ conservative bounds of robot bodies that the broad phase and the reach filter us
 
 from __future__ import annotations
 
+from collections import OrderedDict
 from dataclasses import dataclass
 
 import coal
@@ -95,20 +96,50 @@ def payload_shape(payload: Payload) -> coal.CollisionGeometry:
     return coal.Box(*payload.size) if payload.outline is None else convex_shape(payload.solid())
 
 
+#: coal's twins of the solids checked lately by :func:`payload_clearance`, by ``id``; each
+#: entry keeps its solid alive, so that no other solid takes its ``id`` while it is kept.
+_TWINS: OrderedDict[int, tuple[Solid, coal.Convex]] = OrderedDict()
+_TWINS_KEPT = 8192
+
+
+def _twin(solid: Solid) -> coal.Convex:
+    """:func:`convex_shape` of ``solid``, made once while it is among the last kept."""
+    kept = _TWINS.get(id(solid))
+    if kept is not None and kept[0] is solid:
+        _TWINS.move_to_end(id(solid))
+        return kept[1]
+    shape = convex_shape(solid)
+    _TWINS[id(solid)] = (solid, shape)
+    if len(_TWINS) > _TWINS_KEPT:
+        _TWINS.popitem(last=False)
+    return shape
+
+
 def payload_clearance(scene: Scene, pose: np.ndarray) -> tuple[str, float]:
     """The scene part nearest to the payload box held at tool pose ``pose`` (4x4, world),
-    and the signed distance (m): negative when the payload would be inside it."""
+    and the signed distance (m): negative when the payload would be inside it. Exact: the
+    solids are measured nearest bound first, ``|c_s - c_p| - r_s - r_p`` (their centres and
+    radii), and a solid whose bound is not below the least distance found is not measured."""
     if scene.payload is None:
         return "", np.inf
     box = payload_shape(scene.payload)
     placed = pose @ scene.payload.placement
     transform = coal.Transform3s(placed[:3, :3], placed[:3, 3])
     request, identity = coal.DistanceRequest(), coal.Transform3s()
+    held = scene.payload.solid(placed)
+    solids = [(part.name, solid) for part in scene.parts for solid in part.solids]
+    if not solids:
+        return "", np.inf
+    centres = np.array([solid.centre for _, solid in solids])
+    radii = np.array([solid.radius for _, solid in solids])
+    bounds = np.linalg.norm(centres - held.centre, axis=1) - radii - held.radius
     best = ("", np.inf)
-    for part in scene.parts:
-        for solid in part.solids:
-            result = coal.DistanceResult()
-            distance = coal.distance(box, transform, convex_shape(solid), identity, request, result)
-            if distance < best[1]:
-                best = (part.name, float(distance))
+    for k in np.argsort(bounds, kind="stable"):
+        if bounds[k] >= best[1]:
+            break
+        name, solid = solids[k]
+        result = coal.DistanceResult()
+        distance = coal.distance(box, transform, _twin(solid), identity, request, result)
+        if distance < best[1]:
+            best = (name, float(distance))
     return best
