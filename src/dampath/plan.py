@@ -21,6 +21,7 @@ Conventions (SI units: m, rad, s):
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Annotated, Any
 
 import numpy as np
@@ -339,3 +340,38 @@ def cut_segments(config: PlanConfig, nozzle_bore: float) -> list[DamSegment]:
         thickness=cut.thickness,
         density=cut.density,
     )
+
+
+def deg(angle: float) -> float:
+    """``angle`` (rad) in degrees, rounded to 6 digits, as plan.json records a roll."""
+    return round(math.degrees(angle), 6)
+
+
+@dataclass(frozen=True)
+class Grip:
+    """One way to hold a segment: its ``name``, the payload file's content and the payload."""
+
+    name: str
+    config: PayloadConfig
+    payload: Payload
+
+
+@dataclass
+class Pick:
+    """A segment's install as found: its grip, its roll at the manway (rad), the approach
+    height (m), its stages (job-file dicts) and the configurations the removal returns to:
+    at the take, pulled out, and after the withdrawal (each (n,))."""
+
+    segment: str
+    grip: Grip
+    roll: float
+    approach: float
+    stages: list[dict]
+    q_take: np.ndarray
+    q_pulled: np.ndarray
+    q_withdrawn: np.ndarray
+    seed: np.ndarray
+    take: np.ndarray
+    pulled: np.ndarray
+    pull_path: list[np.ndarray]
+    arrival: dict | None = None

@@ -27,15 +27,14 @@ at the screening rate as a whole job. Then both jobs, their transfers fixed (``v
 verified at the job's rate with both methods: every stage run, ok, no tick under d_s, 100 %
 the same active set. The two verifications run at once where the machine has two cores or
 more (the removal's in a forked process, ``verify_both``). Every candidate is recorded with
-why it failed.
+why it failed. The removal's search is in :mod:`dampath.plan_removal`, the verification in
+:mod:`dampath.plan_verify`: parts of :class:`Planning` (its bases), each in its own module.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
-import multiprocessing
-import os
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -55,16 +54,18 @@ from dampath.job import (
     Progress,
     Resume,
     job_start,
-    run_job,
     run_stage,
     stage_solver,
 )
 from dampath.methods import METHODS
 from dampath.plan import (
+    Grip,
+    Pick,
     PlanConfig,
     along_axis,
     bores,
     cut_segments,
+    deg,
     grip_payload,
     in_frame,
     payload_file,
@@ -73,10 +74,11 @@ from dampath.plan import (
     take_pose,
     tool_at,
 )
-from dampath.report import summarize_job
+from dampath.plan_removal import RemovalSearch
+from dampath.plan_verify import Verification
 from dampath.robots import load_robot
 from dampath.scenario import Scenario
-from dampath.scene import Payload, PayloadConfig, pose_from_xyz_rpy
+from dampath.scene import PayloadConfig, pose_from_xyz_rpy
 from dampath.scenes import load_scene
 from dampath.screening import reach_pose
 from dampath.simulate import Run
@@ -88,36 +90,6 @@ AT_LIMIT = 1e-3
 #: the take, which may sit at d_s (straight edges between them; 5 steps cut its corners
 #: under d_s, the damper then held the task back).
 PULL_VIAS = 16
-
-
-@dataclass(frozen=True)
-class Grip:
-    """One way to hold a segment: its ``name``, the payload file's content and the payload."""
-
-    name: str
-    config: PayloadConfig
-    payload: Payload
-
-
-@dataclass
-class Pick:
-    """A segment's install as found: its grip, its roll at the manway (rad), the approach
-    height (m), its stages (job-file dicts) and the configurations the removal returns to:
-    at the take, pulled out, and after the withdrawal (each (n,))."""
-
-    segment: str
-    grip: Grip
-    roll: float
-    approach: float
-    stages: list[dict]
-    q_take: np.ndarray
-    q_pulled: np.ndarray
-    q_withdrawn: np.ndarray
-    seed: np.ndarray
-    take: np.ndarray
-    pulled: np.ndarray
-    pull_path: list[np.ndarray]
-    arrival: dict | None = None
 
 
 @dataclass
@@ -140,7 +112,7 @@ class Outcome:
     choice: dict = field(default_factory=dict)
 
 
-class Planning:
+class Planning(RemovalSearch, Verification):
     """One plan: PLAN.yaml's configuration read from ``source``; :meth:`run` searches and
     verifies. ``note(text)`` is told each step, ``progress`` shows the verification runs."""
 
@@ -446,7 +418,7 @@ class Planning:
             seat_tool = self.seat_tool(seats[name], grip)
             pre = along_axis(self.nozzle, seat_tool, -config.seat.pre_seat)
             for roll in rolls(h.rolls, h.only):
-                at = {**where, "segment": name, "grip": grip.name, "manway_roll_deg": _deg(roll)}
+                at = {**where, "segment": name, "grip": grip.name, "manway_roll_deg": deg(roll)}
                 nominal = take_pose(self.manway, grip.payload, roll, h.depth)
                 fresh = (grip.config.model_dump_json(), round(roll, 9)) not in self._takes
                 configurations = self.takes(grip, roll, nominal)
@@ -686,22 +658,6 @@ class Planning:
                 return {**stage, "via": [self.values(q) for q in planned[1:-1]]}
         return None
 
-    def reverse(self, stage: dict, name: str, goal: np.ndarray) -> dict:
-        """A transfer stage of the install run backwards, renamed ``name`` (its segment
-        the name's first word): to ``goal``
-        (where the install's started), through its via in the reverse order, empty, in
-        the same scene (the removal is then where the install was)."""
-        fields = {k: v for k, v in stage.items() if k not in ("name", "transfer", "via")}
-        segment = name.split(" ")[0]
-        via = [*reversed(stage["via"])]
-        return {
-            "name": name,
-            **fields,
-            "segment": segment,
-            "transfer": self.values(goal),
-            "via": via,
-        }
-
     @property
     def chosen(self) -> dict[str, Grip]:
         return self._chosen
@@ -709,7 +665,7 @@ class Planning:
     def install(self, roll: float | None) -> list[Pick] | None:
         """The install at the dam's ``roll``, segment by segment, or None."""
         seats = self.seats(roll)
-        where = {"phase": "install", "seat_roll_deg": None if roll is None else _deg(roll)}
+        where = {"phase": "install", "seat_roll_deg": None if roll is None else deg(roll)}
         self._chosen: dict[str, Grip] = {}
         picks: list[Pick] = []
         at = "given seats" if roll is None else f"seat roll {where['seat_roll_deg']:g} deg"
@@ -722,7 +678,7 @@ class Planning:
                 return None
             self.note(
                 f"{at}: {name} by grip {pick.grip.name} "
-                f"from manway roll {_deg(pick.roll):g} deg, approach {pick.approach:g} m"
+                f"from manway roll {deg(pick.roll):g} deg, approach {pick.approach:g} m"
             )
             picks.append(pick)
             self._chosen[name] = pick.grip
@@ -743,209 +699,6 @@ class Planning:
                 self.park = target
                 return picks
         return None
-
-    def removal(self, picks: list[Pick], roll: float | None) -> list[dict] | None:
-        """The removal's stages, in the reverse order, passing at the screening rate."""
-        seats, config = self.seats(roll), self.config
-        s, ds = config.seat, (self.carry_ds, config.safety.insert)
-        where = {"phase": "removal", "seat_roll_deg": None if roll is None else _deg(roll)}
-        remaining = [p.segment for p in picks]
-        stages: list[dict] = []
-        grips = {p.segment: p.grip for p in picks}
-        first = picks[-1]
-        reach = self.reverse(self.park_stage, f"{first.segment} reach", first.q_withdrawn)
-        try:  # START, as the removal's run will make it, at the park pose
-            q = job_start(self.job([reach], seats, grips, self.park, config.search.rate_hz)).q
-        except ScenarioError as exc:
-            self.record({**where, "stage": "START"}, False, str(exc))
-            return None
-        for i in reversed(range(len(picks))):
-            pick = picks[i]
-            name, grip = pick.segment, pick.grip
-            seat_tool = self.seat_tool(seats[name], grip)
-            pre = along_axis(self.nozzle, seat_tool, -s.pre_seat)
-            rest = [n for n in remaining if n != name]
-            at = {**where, "segment": name, "grip": grip.name}
-            if i < len(picks) - 1:  # the install's transfer into the next take, reversed
-                arrival = picks[i + 1].arrival
-                assert arrival is not None
-                reach = self.reverse(arrival, f"{name} reach", pick.q_withdrawn)
-            if (
-                self.chain(
-                    self.job([reach], seats, grips, q, config.search.rate_hz), q, at, "removal"
-                )
-                is None
-            ):
-                return None
-            stages.append(reach)
-            local = [
-                self.path_stage(
-                    f"{name} approach and take",
-                    name,
-                    [(s.frame, pre, 0.0), (s.frame, seat_tool, config.times.insert)],
-                    seated=remaining,
-                    safety_distance=ds[1],
-                ),
-                self.path_stage(
-                    f"{name} withdraw",
-                    name,
-                    [(s.frame, seat_tool, 0.0), (s.frame, pre, config.times.release)],
-                    holds=name,
-                    seated=rest,
-                    safety_distance=ds[1],
-                ),
-            ]
-            job = self.job(local, seats, grips, pick.q_withdrawn, config.search.rate_hz)
-            q = self.chain(job, pick.q_withdrawn, at, "removal")
-            if q is None:
-                return None
-            stages += local
-            out = self.transfer(f"{name} carry out", name, q, pick.q_pulled, seats, rest, name, at)
-            if out is None:
-                return None
-            stages.append(out)
-            done = self.into_manway(pick, seats, grips, rest, i == 0, at)
-            if done is None:
-                return None
-            local, q = done
-            stages += local
-            remaining = rest
-        return stages
-
-    def into_manway(
-        self, pick: Pick, seats: dict, grips: dict, rest: list[str], last: bool, at: dict
-    ) -> tuple[list[dict], np.ndarray] | None:
-        """The removal's hand-over of ``pick``'s segment from its pulled-out
-        configuration: the install's pull-out backwards (a transfer through its
-        configurations) to the take, or to the last of them with every joint 0.01 (rad or
-        m) inside its limits (a take on a limit cannot be reached at speed: the limit's
-        rows hold the last ticks back), or the tool's path into the manway; then, for the
-        ``last`` one out, the gripper backs out empty (through the pull-out's configurations
-        after a transfer, else along the axis). The stages and where they end."""
-        h, config = self.config.handover, self.config
-        lower, upper = self.robot.limits.lower, self.robot.limits.upper
-        inside = [
-            q for q in pick.pull_path if np.all(q - lower > 0.01) and np.all(upper - q > 0.01)
-        ]
-        fields = {"holds": pick.segment, "seated": rest, "safety_distance": self.carry_ds}
-        name = f"{pick.segment} into the manway"
-        options = []
-        for goal, via in ((pick.q_take, pick.pull_path), (inside[0] if inside else None, None)):
-            if goal is None:
-                continue
-            if via is None:
-                k = next(j for j, q in enumerate(pick.pull_path) if q is goal)
-                via = pick.pull_path[k + 1 :]
-            stage = self.transfer_stage(name, pick.segment, goal, **fields)
-            options.append((stage | {"via": [self.values(v) for v in reversed(via)]}, goal))
-        path = self.path_stage(
-            name,
-            pick.segment,
-            [(h.frame, pick.pulled, 0.0), (h.frame, pick.take, config.times.into_manway)],
-            **fields,
-        )
-        options.append((path, None))
-        for stage, goal in options:
-            local = [stage]
-            take = pick.take if goal is None else self.fk(goal)
-            if last and goal is not None:  # back out empty through the pull-out's configurations
-                k = next((j for j, q in enumerate(pick.pull_path) if q is goal), -1)
-                back = self.transfer_stage(
-                    f"{pick.segment} hand over",
-                    pick.segment,
-                    pick.q_pulled,
-                    seated=rest,
-                    safety_distance=self.carry_ds,
-                )
-                local.append(back | {"via": [self.values(v) for v in pick.pull_path[k + 1 :]]})
-            elif last:
-                pulled = along_axis(self.manway, take, -h.pull_out)
-                local.append(
-                    self.path_stage(
-                        f"{pick.segment} hand over",
-                        pick.segment,
-                        [(h.frame, take, 0.0), (h.frame, pulled, config.times.hand_over)],
-                        seated=rest,
-                        safety_distance=self.carry_ds,
-                    )
-                )
-            job = self.job(local, seats, grips, pick.q_pulled, config.search.rate_hz)
-            q = self.chain(job, pick.q_pulled, at, "removal")
-            if q is not None:
-                return local, q
-        return None
-
-    def verify(
-        self,
-        kind: str,
-        stages: list[dict],
-        seats: dict,
-        grips: dict,
-        q: np.ndarray,
-        roll: float | None,
-    ) -> bool:
-        """The job run at its rate by both methods; whether every stage passed, with no
-        tick under d_s and the same active set in every tick."""
-        job = self.job(stages, seats, grips, q, self.config.rate_hz)
-        where = {"phase": "verification", "job": kind}
-        where["seat_roll_deg"] = None if roll is None else _deg(roll)
-        self.note(f"verifying the {kind} at {self.config.rate_hz:g} Hz, both methods")
-        try:
-            with self.phase("verification"):
-                start, ran = run_job(job, ["qp", "working-set"], self.progress)
-        except (ScenarioError, ConfigError, InputError) as exc:
-            self.record(where, False, str(exc))
-            return False
-        summary = summarize_job(job, start, ran)
-        self.outcome.verified[kind] = summary
-        problems = []
-        if summary["stages_run"] != summary["stages_in_job"] or not summary["ok"]:
-            problems = [
-                f"{row['name']} ({m}): {f['first_problem']}"
-                for row in summary["stages"]
-                for m, f in row["methods"].items()
-                if not f["ok"]
-            ]
-        if summary["ticks_below_safety_distance"]:
-            problems.append(f"{summary['ticks_below_safety_distance']} ticks under d_s")
-        if summary["ticks_inside_joint_margin"]:
-            problems.append(
-                f"{summary['ticks_inside_joint_margin']} ticks inside the joints' margin"
-            )
-        if summary.get("fraction_same_sets", 1.0) < 1.0:
-            problems.append(f"same active set in {100 * summary['fraction_same_sets']:.3f} %")
-        extra: dict = {}
-        for stage in ran:
-            for run, verdict in zip(stage.runs, stage.verdicts, strict=True):
-                if not extra and not (verdict.clean):
-                    assert stage.scenario is not None
-                    extra = {"stage": stage.config.name, **self.why(stage.scenario, run, verdict)}
-        self.record(where, not problems, **{**extra, "reason": "; ".join(problems)})
-        return not problems
-
-    def verify_both(self, jobs: dict[str, tuple]) -> bool:
-        """``verify`` each of ``jobs`` (kind -> its arguments); whether both passed. With
-        two cores or more the second runs in a forked copy of this process at the same
-        time, its summary and its record brought back; else one after the other."""
-        (first, first_args), (second, second_args) = jobs.items()
-        if len(os.sched_getaffinity(0)) < 2:
-            good = self.verify(first, *first_args)
-            return good and self.verify(second, *second_args)
-        global _FORKED
-        _FORKED = (self, second, second_args)
-        before, began = self.outcome.phases["verification"], time.monotonic()
-        try:
-            with multiprocessing.get_context("fork").Pool(1) as pool:
-                later = pool.apply_async(_verify_forked)
-                good = self.verify(first, *first_args)
-                passed, summary, row = later.get()
-        finally:
-            _FORKED = None
-        if summary is not None:
-            self.outcome.verified[second] = summary
-        self.outcome.candidates.append(row)
-        self.outcome.phases["verification"] = before + time.monotonic() - began
-        return good and passed
 
     def run(self) -> Outcome:
         """Search, then verify; the outcome (see the module docstring). A search that
@@ -987,7 +740,7 @@ class Planning:
                 self.job([check], seats, {n: g[0] for n, g in self.grips.items()}, home, 1.0)
             except ConfigError as exc:
                 self.record(
-                    {"phase": "install", "seat_roll_deg": _deg(roll), "stage": "seat"},
+                    {"phase": "install", "seat_roll_deg": deg(roll), "stage": "seat"},
                     False,
                     str(exc),
                 )
@@ -1016,11 +769,11 @@ class Planning:
                     for n, g in grips.items()
                 }
                 outcome.choice = {
-                    "seat_roll_deg": None if roll is None else _deg(roll),
+                    "seat_roll_deg": None if roll is None else deg(roll),
                     "segments": {
                         p.segment: {
                             "grip": p.grip.name,
-                            "manway_roll_deg": _deg(p.roll),
+                            "manway_roll_deg": deg(p.roll),
                             "approach_m": p.approach,
                         }
                         for p in picks
@@ -1034,21 +787,6 @@ class Planning:
         """A job file's content: its stages at the job's rate, validated."""
         job = self.job(stages, seats, grips, q, self.config.rate_hz)
         return job.config.model_dump(mode="json", exclude_defaults=False)
-
-
-#: What the forked verification runs: (the planning, the kind, the arguments).
-_FORKED: tuple | None = None
-
-
-def _verify_forked() -> tuple[bool, dict | None, dict]:
-    """In the forked process: ``verify`` the job of ``_FORKED``; whether it passed, its
-    summary and its record (plain values, sent to the parent)."""
-    assert _FORKED is not None
-    planning, kind, args = _FORKED
-    planning.progress = None  # one process draws the progress
-    planning.note = lambda text: None
-    passed = planning.verify(kind, *args)
-    return passed, planning.outcome.verified.get(kind), planning.outcome.candidates[-1]
 
 
 class BudgetSpent(Exception):  # noqa: N818 - a signal that ends the search, not an error
@@ -1087,7 +825,3 @@ def _stage_fields(fields: dict) -> dict:
 
 def _r9(value: float) -> float:
     return round(float(value), 9)
-
-
-def _deg(angle: float) -> float:
-    return round(math.degrees(angle), 6)
