@@ -32,6 +32,7 @@ from dampath.distances.engine import check_robot_in
 from dampath.distances.pairs import self_pairs
 from dampath.distances.shapes import payload_object
 from dampath.errors import ConfigError
+from dampath.kept import KeptByIdentity
 from dampath.methods import fingerprint, make
 from dampath.path import Reference, ToolPath
 from dampath.robots import Robot, UrdfRobot, load_robot
@@ -178,14 +179,9 @@ class Scenario:
         return twist, pose
 
 
-def check_held(robot: Robot, payload: Payload, q: object, where: str) -> None:
-    """The payload held at the tool must be clear, at configuration ``q``, of every robot
-    body that the distance engine does not watch against it: those on the tool frame's
-    joint (the gripper: the plate rests off its box, ``docs/robot.md``), those on the joint
-    before it, and those it would touch at every configuration
-    (:func:`dampath.distances.pairs.self_pairs`). Else a ConfigError naming the pair and the
-    depth (m)."""
-    q = robot.check_within_limits(q, where)
+def _held_geometry(robot: Robot, payload: Payload) -> tuple[pin.GeometryModel, list[int]]:
+    """The robot's geometry with ``payload`` held (last), its collision pairs those of the
+    payload and each body no tick watches against it; those bodies."""
     geometry = robot.geometry.copy()
     geometry.addGeometryObject(payload_object(robot, payload))
     held = geometry.ngeoms - 1
@@ -194,8 +190,25 @@ def check_held(robot: Robot, payload: Payload, q: object, where: str) -> None:
     unwatched = [b for b in range(held) if b not in watched and bodies[b].parentJoint != 0]
     for b in unwatched:
         geometry.addCollisionPair(pin.CollisionPair(held, b))
+    return geometry, unwatched
+
+
+#: :func:`_held_geometry`, made once per robot and payload while among the last 64 used.
+_unwatched = KeptByIdentity(_held_geometry, 64)
+
+
+def check_held(robot: Robot, payload: Payload, q: object, where: str) -> None:
+    """The payload held at the tool must be clear, at configuration ``q``, of every robot
+    body that the distance engine does not watch against it: those on the tool frame's
+    joint (the gripper: the plate rests off its box, ``docs/robot.md``), those on the joint
+    before it, and those it would touch at every configuration
+    (:func:`dampath.distances.pairs.self_pairs`). Else a ConfigError naming the pair and the
+    depth (m)."""
+    q = robot.check_within_limits(q, where)
+    geometry, unwatched = _unwatched(robot, payload)
     if not unwatched:
         return
+    bodies = geometry.geometryObjects
     data, geometry_data = robot.model.createData(), pin.GeometryData(geometry)
     pin.computeDistances(robot.model, data, geometry, geometry_data, q)
     depths = [r.min_distance for r in geometry_data.distanceResults]

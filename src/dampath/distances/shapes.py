@@ -3,13 +3,13 @@ conservative bounds of robot bodies that the broad phase and the reach filter us
 
 from __future__ import annotations
 
-from collections import OrderedDict
 from dataclasses import dataclass
 
 import coal
 import numpy as np
 import pinocchio as pin
 
+from dampath.kept import KeptByIdentity
 from dampath.robots.robot import Robot
 from dampath.scene import Payload, Scene, Solid
 
@@ -96,23 +96,8 @@ def payload_shape(payload: Payload) -> coal.CollisionGeometry:
     return coal.Box(*payload.size) if payload.outline is None else convex_shape(payload.solid())
 
 
-#: coal's twins of the solids checked lately by :func:`payload_clearance`, by ``id``; each
-#: entry keeps its solid alive, so that no other solid takes its ``id`` while it is kept.
-_TWINS: OrderedDict[int, tuple[Solid, coal.Convex]] = OrderedDict()
-_TWINS_KEPT = 8192
-
-
-def _twin(solid: Solid) -> coal.Convex:
-    """:func:`convex_shape` of ``solid``, made once while it is among the last kept."""
-    kept = _TWINS.get(id(solid))
-    if kept is not None and kept[0] is solid:
-        _TWINS.move_to_end(id(solid))
-        return kept[1]
-    shape = convex_shape(solid)
-    _TWINS[id(solid)] = (solid, shape)
-    if len(_TWINS) > _TWINS_KEPT:
-        _TWINS.popitem(last=False)
-    return shape
+#: coal's twin of a scene solid, made once while it is among the last 8192 measured.
+_twin = KeptByIdentity(lambda solid: convex_shape(solid), 8192)
 
 
 def payload_clearance(scene: Scene, pose: np.ndarray) -> tuple[str, float]:
