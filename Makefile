@@ -60,7 +60,7 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_breakdown.py
 	$(BIN)/python benchmarks/bench_service.py
 
-bench-plan: $(STAMP)  # dampath plan's phases per shipped plan (about 10 minutes each): benchmarks/results/plan_times.json
+bench-plan: $(STAMP)  # dampath plan's phases per shipped plan (about 10 minutes each): benchmarks/results/plan_times/plan_times.json
 	$(BIN)/python benchmarks/bench_plan.py
 
 clean:

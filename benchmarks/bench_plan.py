@@ -5,7 +5,8 @@ preset on this machine.
 
     .venv/bin/python benchmarks/bench_plan.py [PLAN.yaml ...]
 
-Writes benchmarks/results/plan_times.json; prints one line per plan. Default: the shipped
+Writes benchmarks/results/plan_times/plan_times.json (a results folder of kind ``bench``,
+beside ``make bench``'s, written atomically); prints one line per plan. Default: the shipped
 plans of configs/plans/. A plan is timed as the command runs it, its files written into a
 temporary folder.
 """
@@ -22,6 +23,7 @@ from dampath.config import load
 from dampath.plan import PlanConfig
 from dampath.plan_files import write_plan
 from dampath.planning import Planning
+from dampath.results import result_folder
 
 ROOT = Path(__file__).resolve().parents[1]
 BUDGET_S = 600.0  # the issue's target per preset, install and removal, verification included
@@ -38,10 +40,17 @@ def time_plan(path: Path) -> dict:
         "plan": str(path.relative_to(ROOT)) if path.is_relative_to(ROOT) else str(path),
         "ok": outcome.ok,
         "candidates": len(outcome.candidates),
+        "budget_spent": outcome.budget_spent,
         "phases_s": {k: round(v, 1) for k, v in outcome.phases.items()},
         "total_s": round(total, 1),
         "ratio_to_budget": round(total / BUDGET_S, 2),
     }
+
+
+def answer(row: dict) -> str:
+    if row["ok"]:
+        return "planned"
+    return "no plan within the search's budget" if row["budget_spent"] else "infeasible"
 
 
 def main(argv: list[str]) -> None:
@@ -52,13 +61,14 @@ def main(argv: list[str]) -> None:
         rows.append(row)
         phases = ", ".join(f"{k} {v:.0f} s" for k, v in row["phases_s"].items())
         print(
-            f"{row['plan']}: {'planned' if row['ok'] else 'infeasible'} in {row['total_s']:.0f} s "
+            f"{row['plan']}: {answer(row)} in {row['total_s']:.0f} s "
             f"({row['ratio_to_budget']:.2f}x the 600 s budget; {phases}; "
             f"{row['candidates']} candidates)",
             flush=True,
         )
-    out = ROOT / "benchmarks" / "results" / "plan_times.json"
-    out.write_text(json.dumps(rows, indent=1) + "\n", "utf-8")
+    out = ROOT / "benchmarks" / "results" / "plan_times"
+    with result_folder(out, "bench", writes=("plan_times.json",)) as staging:
+        (staging / "plan_times.json").write_text(json.dumps(rows, indent=1) + "\n", "utf-8")
 
 
 if __name__ == "__main__":

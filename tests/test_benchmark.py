@@ -79,8 +79,9 @@ def test_bench_never_writes_over_a_file_it_did_not_write(tmp_path, capsys):
     """``--out`` is a results folder of kind ``bench``: a user's ``latest.json`` there is
     refused before anything is timed, even with --force, and left as it was; a user's
     other file is refused without --force and kept with it; the repository's own
-    ``benchmarks/results`` is one, and so is each folder inside it (``plan_variants/`` of
-    plan_variants.py, ``service/`` of bench_service.py)."""
+    ``benchmarks/results`` is one, and so is each folder inside it (``service/`` of
+    bench_service.py, ``plan_variants/`` of plan_variants.py, ``plan_times/`` of
+    bench_plan.py, where run)."""
     out = tmp_path / "mine"
     out.mkdir()
     (out / "latest.json").write_text("the user's")
@@ -97,7 +98,8 @@ def test_bench_never_writes_over_a_file_it_did_not_write(tmp_path, capsys):
     results = Path(__file__).resolve().parents[1] / "benchmarks" / "results"
     found = survey(results)
     assert found.kind == "bench" and found.foreign == ()
-    assert found.nested == ("plan_variants", "service")
+    assert {"plan_variants", "service"} <= set(found.nested)
+    assert set(found.nested) <= {"plan_times", "plan_variants", "service"}
     for name in found.nested:
         inside = survey(results / name)
         assert inside.kind == "bench" and inside.foreign == () and inside.nested == (), name
