@@ -38,8 +38,12 @@ images: demo  # the README's pictures, from the demo's results
 	mkdir -p docs/images
 	cp results/frame.png results/clearance.png results/working_set.png docs/images/
 
+# The suite runs on every core (pytest-xdist), each test file whole on one worker, so that a
+# file's module fixtures are made once: CI's 2 cores take it in about half the time.
+WORKERS ?= auto
+
 test: $(STAMP)
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n $(WORKERS) --dist loadfile
 
 test-fast: $(STAMP)  # everything but the whole runs and the tests over 1.5 s (marked slow)
 	$(BIN)/python -m pytest -q -m "not slow"
