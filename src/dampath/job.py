@@ -118,10 +118,11 @@ class TransferConfig(Model):
 
 class StageConfig(Model):
     """One stage: its ``name``, the ``segment`` it works on (for the summary), what the
-    tool ``holds``, the segments ``seated``, an optional ``safety_distance`` (m, in [0, 1]); and either a ``path`` (at least two tool
-    waypoints, the first at time 0) or a ``transfer`` (a configuration, m and rad), with
-    optionally its ``via`` configurations (a path planned before, ``dampath plan``'s: the
-    transfer then follows them instead of planning its own)."""
+    tool ``holds``, the segments ``seated``, an optional ``safety_distance`` (m, in
+    [0, 1]); and either a ``path`` (at least two tool waypoints, the first at time 0) or a
+    ``transfer`` (a configuration, m and rad), with optionally its ``via`` configurations
+    (a path planned before, ``dampath plan``'s: the transfer then follows them instead of
+    planning its own)."""
 
     name: Name
     segment: Name
