@@ -51,6 +51,7 @@ def plan_file(tmp_path, **changes) -> object:
         ("grip.grips", ["c"], "grip.grips"),
         ("times.insert", 0, "times.insert"),
         ("search.verifications", 9, "search.verifications"),
+        ("search.candidates", 0, "search.candidates"),
         ("safety.insert", 2.0, "safety.insert"),
     ],
 )

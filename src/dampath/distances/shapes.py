@@ -97,7 +97,7 @@ def payload_shape(payload: Payload) -> coal.CollisionGeometry:
 
 
 #: coal's twin of a scene solid, made once while it is among the last 8192 measured.
-_twin = KeptByIdentity(lambda solid: convex_shape(solid), 8192)
+_twin = KeptByIdentity(convex_shape, 8192)
 
 
 def payload_clearance(scene: Scene, pose: np.ndarray) -> tuple[str, float]:
