@@ -53,6 +53,10 @@ def plan_file(tmp_path, **changes) -> object:
         ("search.verifications", 9, "search.verifications"),
         ("search.candidates", 0, "search.candidates"),
         ("safety.insert", 2.0, "safety.insert"),
+        ("mount.x", [0.7], "mount.x"),
+        ("mount.yaw", [], "mount.yaw"),
+        ("mount.y", [0.1, 0.1], "mount.y"),
+        ("mount.tries", 0, "mount.tries"),
     ],
 )
 def test_a_bad_plan_field_is_one_line_naming_it(tmp_path, key, value, field):
@@ -260,3 +264,76 @@ def test_a_search_that_spends_its_budget_stops_and_says_so(tmp_path, capsys):
     assert len(record["candidates"]) == 3 and record["blocked"] in record["candidates"]
     report = (out / "report.md").read_text()
     assert "budget of 3 candidates" in report and "Infeasible" not in report
+
+
+def test_mounts_are_tried_nearest_first_ties_in_the_order_given():
+    """hypot(dx, dy) + 0.5 m x |dyaw|: the plant's own first; 0.1 m in x and 0.2 rad of
+    yaw (0.1 m) tie and keep the lists' order (x before yaw)."""
+    from dampath.plan import MountConfig
+    from dampath.plan_mount import moves
+
+    mount = MountConfig(x=(0.1, 0.0, -0.05), y=(0.0, 0.3), yaw=(0.0, 0.2))
+    got = moves(mount)
+    assert got[:4] == [(0.0, 0.0, 0.0), (-0.05, 0.0, 0.0), (0.1, 0.0, 0.0), (0.0, 0.0, 0.2)]
+    key = [math.hypot(m[0], m[1]) + 0.5 * abs(m[2]) for m in got]
+    assert key == sorted(key) and len(got) == len(set(got)) == 12
+
+
+def test_a_moved_mount_moves_the_base_and_the_mount_with_it():
+    """The plant with its mount moved (dx, dy, dyaw): every point of the robot (the tool
+    at home, the mast's boxes, the anchor) is the plant's turned by dyaw about the world's
+    z through the base, then shifted by (dx, dy, 0): an independent composition."""
+    from dampath.plan import moved_plant
+    from dampath.robots import load_robot
+    from dampath.scenes import load_scene
+
+    path = CONFIGS / "plants" / "westinghouse_51.yaml"
+    data = read_yaml(path)
+    before = load_scene(path)
+    move = (0.03, -0.02, math.radians(4.0))
+    after = load_scene(path, moved_plant(data, move, "plan.yaml"))
+    assert data == read_yaml(path)  # the content given is left as it was
+    c, s = math.cos(move[2]), math.sin(move[2])
+    turn = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    base = before.base_pose[:3, 3]
+
+    def moved(p):
+        return turn @ (p - base) + base + np.array([move[0], move[1], 0.0])
+
+    robot = load_robot("kaerot")
+    q = before.home(robot.n)
+    tool_before = robot.placed(before.base_pose).fk(q)[:3, 3]
+    tool_after = robot.placed(after.base_pose).fk(q)[:3, 3]
+    assert np.allclose(tool_after, moved(tool_before), atol=1e-9)
+    assert np.allclose(after.anchor, moved(before.anchor), atol=1e-9)
+    mast = {p.name: p for p in before.parts}["mount"].solids
+    mast_after = {p.name: p for p in after.parts}["mount"].solids
+    for a, b in zip(mast, mast_after, strict=True):
+        assert np.allclose(b.vertices, [moved(v) for v in a.vertices], atol=1e-9)
+    others = [p.name for p in after.parts if p.name != "mount"]
+    assert all(
+        np.array_equal(x.vertices, y.vertices)
+        for name in others
+        for x, y in zip(
+            {p.name: p for p in before.parts}[name].solids,
+            {p.name: p for p in after.parts}[name].solids,
+            strict=True,
+        )
+    )
+
+
+def test_every_mount_searched_is_answered_and_listed(tmp_path, capsys):
+    """A manway too small at every mount: each of the two mounts is searched and answered
+    infeasible; exit 1, no job nor plant written; plan.json lists both mounts, nearest
+    first, and report.md gives their table."""
+    path = plan_file(tmp_path, **{"handover.bore_diameter": 0.25, "mount.x": [0.02, 0.0]})
+    out = tmp_path / "out"
+    code = main(["plan", str(path), "--out", str(out), "--quiet"])
+    assert code == 1 and "infeasible" in capsys.readouterr().out
+    assert not (out / "plant.yaml").exists() and not (out / "install.yaml").exists()
+    record = json.loads((out / "plan.json").read_text())
+    assert [m["dx_m"] for m in record["mounts"]] == [0.0, 0.02]
+    assert all(m["answer"] == "infeasible" for m in record["mounts"])
+    assert all(m["blocked"]["stage"] == "manway" for m in record["mounts"])
+    report = (out / "report.md").read_text()
+    assert "| +20 | +0 | +0.0 | infeasible |" in report

@@ -200,16 +200,17 @@ def plan(args: argparse.Namespace) -> tuple[str, int]:
     what blocked)."""
     from dampath.plan import PlanConfig
     from dampath.plan_files import plan_files, write_plan
+    from dampath.plan_mount import moves, place
     from dampath.planning import Planning
 
     path = as_path(args.config)
     config = validate(PlanConfig, read_yaml(path), str(path))
     note = (lambda text: None) if args.quiet else _note
-    planning = Planning(config, path, note, _progress(args.quiet))
+    first = Planning(config, path, note, _progress(args.quiet), moves(config.mount)[0])
     out = Path(args.out)
-    writes = plan_files(planning)
+    writes = plan_files(first)
     with result_folder(out, "plan", args.force, names=FLAGS, writes=writes) as staging:
-        outcome = planning.run()
+        planning, outcome = place(first)
         written = write_plan(staging, out, planning, outcome)
     text = (out / "report.md").read_text("utf-8").rstrip()
     text += "\nwritten: " + ", ".join(str(out / name) for name in written)

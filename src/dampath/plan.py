@@ -186,12 +186,33 @@ class SearchConfig(Model):
     candidates: Annotated[int, pydantic.Field(ge=1, le=100_000)] = 3000
 
 
+class MountConfig(Model):
+    """Where the plan may place the mount, as moves of the plant's own: ``x`` and ``y``
+    (m, world, each in [-0.5, 0.5]) and ``yaw`` (rad about the world's z at the base, each
+    in [-0.5, 0.5]); every combination is a mount, tried nearest first
+    (:func:`dampath.plan_mount.moves`), each searched in full with the search's budget,
+    until one plans, or ``tries`` (1 to 100) have been searched. Default: the plant's
+    mount only."""
+
+    x: tuple[bounded(-0.5, 0.5), ...] = (0.0,)
+    y: tuple[bounded(-0.5, 0.5), ...] = (0.0,)
+    yaw: tuple[bounded(-0.5, 0.5), ...] = (0.0,)
+    tries: Annotated[int, pydantic.Field(ge=1, le=100)] = 100
+
+    @pydantic.field_validator("x", "y", "yaw")
+    @classmethod
+    def _some(cls, values: tuple[float, ...]) -> tuple[float, ...]:
+        if not values or len(set(values)) != len(values):
+            raise ValueError(f"must list one move or more, each once, got {list(values)}")
+        return values
+
+
 class PlanConfig(Model):
     """PLAN.yaml: the ``robot``, the plant's ``scene`` file and the ``ik`` file (relative
     to PLAN.yaml), the job's ``rate_hz`` (Hz), the ``dam``, the ``grip``, the ``handover``
     at the manway, the ``seat``, the ``safety`` distances, the stage ``times`` or
-    ``speeds``, the ``transfer`` settings (as a job file's), the ``tolerances`` and the
-    ``search``."""
+    ``speeds``, the ``transfer`` settings (as a job file's), the ``tolerances``, the
+    ``search`` and where the ``mount`` may go."""
 
     robot: str | UrdfRobot
     scene: str
@@ -207,6 +228,25 @@ class PlanConfig(Model):
     transfer: TransferConfig = TransferConfig()
     tolerances: TolerancesConfig = TolerancesConfig()
     search: SearchConfig = SearchConfig()
+    mount: MountConfig = MountConfig()
+
+
+def moved_plant(data: dict, move: tuple[float, float, float], source: str) -> dict:
+    """The plant file's content ``data`` with its robot's base moved by ``move`` = (dx, dy,
+    dyaw): m along the world's x and y, rad about the world's z at the base (the yaw of
+    ``base_rpy``, whose rotation is ``Rz(yaw) Ry(pitch) Rx(roll)``). ``data`` itself is
+    left as it was."""
+    if not any(move):
+        return data
+    robot = data.get("robot") if isinstance(data, dict) else None
+    if not isinstance(robot, dict) or "base_xyz" not in robot:
+        raise ConfigError(f"{source}: field 'mount': the plant has no robot.base_xyz to move")
+    xyz = [float(v) for v in robot["base_xyz"]]
+    rpy = [float(v) for v in robot.get("base_rpy", (0.0, 0.0, 0.0))]
+    xyz[0], xyz[1], rpy[2] = xyz[0] + move[0], xyz[1] + move[1], rpy[2] + move[2]
+    moved = {**robot, "base_xyz": [round(v, 9) for v in xyz]}
+    moved["base_rpy"] = [round(v, 9) for v in rpy]
+    return {**data, "robot": moved}
 
 
 def payload_file(segment: str) -> str:

@@ -17,9 +17,12 @@ from pathlib import Path
 
 import yaml
 
-from dampath.plan import payload_file
+from dampath.plan import deg, payload_file
 from dampath.planning import Outcome, Planning
 from dampath.report import finite
+
+#: The plant as the plan placed its mount, written beside the jobs when it moved it.
+PLANT = "plant.yaml"
 
 
 def digest(path: Path) -> str:
@@ -63,9 +66,11 @@ def relative(planning: Planning, out: Path, name: str) -> str:
 
 
 def job_text(planning: Planning, content: dict, out: Path, kind: str) -> str:
-    """A job file's text: header, then the job, its files named relative to ``out``."""
+    """A job file's text: header, then the job, its files named relative to ``out`` (the
+    plant: ``plant.yaml`` in ``out`` when the plan moved its mount)."""
     job = dict(content)
-    job["scene"] = relative(planning, out, planning.config.scene)
+    moved = any(planning.move)
+    job["scene"] = PLANT if moved else relative(planning, out, planning.config.scene)
     job["ik"] = relative(planning, out, planning.config.ik)
     if isinstance(job["robot"], dict) and "urdf" in job["robot"]:
         job["robot"] = {**job["robot"], "urdf": relative(planning, out, job["robot"]["urdf"])}
@@ -73,11 +78,31 @@ def job_text(planning: Planning, content: dict, out: Path, kind: str) -> str:
     return header(planning, kind, out) + body
 
 
+def plant_text(planning: Planning, out: Path) -> str:
+    """``plant.yaml``'s text: the plan's plant with the mount where the plan placed it,
+    its files named relative to ``out``."""
+    data = dict(planning.plant_data)
+    if isinstance(data.get("payload"), str):
+        payload = Path(planning.config.scene).parent / data["payload"]
+        data["payload"] = relative(planning, out, str(payload))
+    dx, dy, dyaw = planning.move
+    source = relative(planning, out, planning.config.scene)
+    lines = [
+        f"# The plant {source}, its mount placed by `dampath plan` (PLAN.yaml `mount`): moved",
+        f"# {1e3 * dx:+.1f} mm in x and {1e3 * dy:+.1f} mm in y (world), turned {deg(dyaw):+.2f}"
+        " deg about the world's z",
+        "# at the base. The jobs beside it run in this plant. Do not edit by hand.",
+    ]
+    body = yaml.safe_dump(data, sort_keys=False, default_flow_style=None, width=100)
+    return "\n".join(lines) + "\n" + body
+
+
 def plan_files(planning: Planning) -> tuple[str, ...]:
-    """Every file a plan may write into its folder: the job files, a payload file per
-    segment (``plan.payload_file``), plan.json and report.md."""
+    """Every file a plan may write into its folder: the job files, the plant with its mount
+    moved (``plant.yaml``), a payload file per segment (``plan.payload_file``), plan.json
+    and report.md."""
     payloads = (payload_file(name) for name in planning.order)
-    return ("install.yaml", "remove.yaml", *payloads, "plan.json", "report.md")
+    return ("install.yaml", "remove.yaml", PLANT, *payloads, "plan.json", "report.md")
 
 
 def write_plan(folder: Path, out: Path, planning: Planning, outcome: Outcome) -> list[str]:
@@ -91,6 +116,9 @@ def write_plan(folder: Path, out: Path, planning: Planning, outcome: Outcome) ->
         ):
             (folder / name).write_text(job_text(planning, content, out, kind), "utf-8")
             written.append(name)
+        if any(planning.move):
+            (folder / PLANT).write_text(plant_text(planning, out), "utf-8")
+            written.append(PLANT)
         origin = (
             "as the plan's dam gives it (the grip the plan chose)"
             if planning.config.dam.cut is None
@@ -123,10 +151,17 @@ def plan_record(planning: Planning, outcome: Outcome) -> dict:
         "choice": outcome.choice,
         "blocked": outcome.blocked,
         "budget_spent": outcome.budget_spent,
+        "mount_move": mount_move(planning.move),
+        "mounts": outcome.mounts,
         "phases_s": outcome.phases,
         "verification": {kind: figures(s) for kind, s in outcome.verified.items()},
         "candidates": outcome.candidates,
     }
+
+
+def mount_move(move: tuple[float, float, float]) -> dict:
+    """The move of the mount from the plant's (m, m, deg)."""
+    return {"dx_m": move[0], "dy_m": move[1], "dyaw_deg": deg(move[2])}
 
 
 def figures(summary: dict) -> dict:
@@ -214,4 +249,33 @@ def report(planning: Planning, outcome: Outcome) -> str:
                 f"limits: {', '.join(b['limiting_joints']) or 'none'}."
             )
         lines += ["", f"{tried} candidates tried (plan.json lists each); time: {phases}."]
-    return "\n".join(lines) + "\n"
+    return "\n".join(lines + mount_lines(planning, outcome)) + "\n"
+
+
+def mount_lines(planning: Planning, outcome: Outcome) -> list[str]:
+    """report.md's lines on the mount: where the plan placed it, and every mount searched."""
+    dx, dy, dyaw = planning.move
+    lines = []
+    if any(planning.move):
+        placed = "placed" if outcome.ok else "the furthest search's"
+        lines += [
+            "",
+            f"The mount ({placed}): moved {1e3 * dx:+.1f} mm in x, {1e3 * dy:+.1f} mm in y, "
+            f"turned {deg(dyaw):+.2f} deg from the plant's"
+            + (f"; the jobs run in `{PLANT}`." if outcome.ok else "."),
+        ]
+    if outcome.mounts:
+        lines += [
+            "",
+            "| mount: dx (mm) | dy (mm) | dyaw (deg) | answer | candidates | time (s) "
+            "| what blocked |",
+            "|---|---|---|---|---|---|---|",
+        ]
+        for m in outcome.mounts:
+            b = m["blocked"] or {}
+            what = f"{b.get('segment')}, {b.get('stage')!r}" if b else "-"
+            lines.append(
+                f"| {1e3 * m['dx_m']:+.0f} | {1e3 * m['dy_m']:+.0f} | {m['dyaw_deg']:+.1f} | "
+                f"{m['answer']} | {m['candidates']} | {m['time_s']:.0f} | {what} |"
+            )
+    return lines

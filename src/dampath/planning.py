@@ -45,7 +45,7 @@ from typing import Any
 import numpy as np
 
 from dampath.checks import Verdict
-from dampath.config import IKConfig, load, validate
+from dampath.config import IKConfig, load, read_yaml, validate
 from dampath.dam import DamSegment, seat_depth, section_fit
 from dampath.errors import ConfigError, InputError, ScenarioError
 from dampath.job import (
@@ -68,6 +68,7 @@ from dampath.plan import (
     deg,
     grip_payload,
     in_frame,
+    moved_plant,
     payload_file,
     segment_order,
     stage_time,
@@ -110,11 +111,14 @@ class Outcome:
     phases: dict[str, float] = field(default_factory=dict)
     verified: dict[str, dict] = field(default_factory=dict)
     choice: dict = field(default_factory=dict)
+    mounts: list[dict] = field(default_factory=list)  # each mount searched (plan_mount)
 
 
 class Planning(RemovalSearch, Verification):
-    """One plan: PLAN.yaml's configuration read from ``source``; :meth:`run` searches and
-    verifies. ``note(text)`` is told each step, ``progress`` shows the verification runs."""
+    """One plan: PLAN.yaml's configuration read from ``source``, the plant's mount moved
+    by ``move`` (dx, dy m; dyaw rad: :func:`dampath.plan.moved_plant`); :meth:`run`
+    searches and verifies. ``note(text)`` is told each step, ``progress`` shows the
+    verification runs."""
 
     def __init__(
         self,
@@ -122,11 +126,15 @@ class Planning(RemovalSearch, Verification):
         source: Path,
         note: Callable[[str], None] = lambda text: None,
         progress: Progress | None = None,
+        move: tuple[float, float, float] = (0.0, 0.0, 0.0),
     ) -> None:
         self.config, self.source, self.note, self.progress = config, source, note, progress
         here = source.parent
         self.robot = load_robot(config.robot, here)
-        self.plant = load_scene(here / config.scene)
+        self.move = tuple(float(v) for v in move)
+        #: The plant file's content, its mount moved: what the job files' plant is.
+        self.plant_data = moved_plant(read_yaml(here / config.scene), self.move, str(source))
+        self.plant = load_scene(here / config.scene, self.plant_data)
         self.ik = load(IKConfig, here / config.ik)
         frames = {}
         for key, name in (

@@ -23,6 +23,7 @@ builder gives ``solid_count``, and once they are built in any case.
 
 from __future__ import annotations
 
+import copy
 from pathlib import Path
 from typing import Annotated, Any, Protocol
 
@@ -87,10 +88,11 @@ def check_budget(count: int, budget: int, path: Path) -> None:
         )
 
 
-def load_scene(path: str | Path) -> Scene:
-    """The scene of a YAML file, validated; errors are one :class:`ConfigError` line."""
+def load_scene(path: str | Path, data: dict | None = None) -> Scene:
+    """The scene of a YAML file (or ``data``, that file's content changed: its errors name
+    the file), validated; errors are one :class:`ConfigError` line."""
     path = as_path(path)
-    data = read_yaml(path)
+    data = read_yaml(path) if data is None else copy.deepcopy(data)
     if isinstance(data.get("payload"), str):
         data["payload"] = read_yaml(path.parent / data["payload"])
     spec = validate(SceneFile, data, str(path))
