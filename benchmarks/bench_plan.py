@@ -22,6 +22,7 @@ from pathlib import Path
 from dampath.config import load
 from dampath.plan import PlanConfig
 from dampath.plan_files import write_plan
+from dampath.plan_mount import moves, place
 from dampath.planning import Planning
 from dampath.results import result_folder
 
@@ -31,8 +32,8 @@ BUDGET_S = 600.0  # the issue's target per preset, install and removal, verifica
 
 def time_plan(path: Path) -> dict:
     began = time.monotonic()
-    planning = Planning(load(PlanConfig, path), path)
-    outcome = planning.run()
+    config = load(PlanConfig, path)
+    planning, outcome = place(Planning(config, path, move=moves(config.mount)[0]))
     with tempfile.TemporaryDirectory() as folder:
         write_plan(Path(folder), Path(folder), planning, outcome)
     total = time.monotonic() - began
@@ -40,6 +41,7 @@ def time_plan(path: Path) -> dict:
         "plan": str(path.relative_to(ROOT)) if path.is_relative_to(ROOT) else str(path),
         "ok": outcome.ok,
         "candidates": len(outcome.candidates),
+        "mounts": len(outcome.mounts) or 1,
         "budget_spent": outcome.budget_spent,
         "phases_s": {k: round(v, 1) for k, v in outcome.phases.items()},
         "total_s": round(total, 1),

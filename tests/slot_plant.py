@@ -61,9 +61,11 @@ def frames() -> tuple[np.ndarray, np.ndarray]:
     return plant.frame("manway"), plant.frame("nozzle")
 
 
-def write_slot_plant(path: Path) -> Path:
-    """The synthetic plant's scene file, written at ``path``."""
+def write_slot_plant(path: Path, shift: float = 0.0) -> Path:
+    """The synthetic plant's scene file, written at ``path``; its robot's base ``shift``
+    (m) along the world's x from the preset's."""
     preset = yaml.safe_load(PRESET.read_text())
+    preset["robot"]["base_xyz"][0] = round(preset["robot"]["base_xyz"][0] + shift, 9)
     manway, nozzle = frames()
     boxes = {"tube_sheet": {"size": [4.0, 4.0, 0.2], "xyz": [0.0, 0.0, 0.1]}}
     boxes |= _slabs(manway, SLOT, 0.0, SLOT_LENGTH, "slot")
@@ -105,10 +107,12 @@ def slot_margin(frame: np.ndarray, points: np.ndarray, side: float, z0: float, z
     return float((side / 2 - np.abs(local[inside, :2])).min())
 
 
-def write_plate_plan(folder: Path, ik: Path, seed: int = 0) -> Path:
+def write_plate_plan(folder: Path, ik: Path, seed: int = 0, shift: float = 0.0) -> Path:
     """The plant, the plate's payload files (grips b and a, as a cut plate's) and a
-    PLAN.yaml for the one-plate job, at 200 Hz, written in ``folder``: the plan's path."""
-    write_slot_plant(folder / "plant.yaml")
+    PLAN.yaml for the one-plate job, at 200 Hz, written in ``folder``: the plan's path.
+    With a ``shift`` (m), the plant's mount is that far along x from the preset's and the
+    plan's only mount move (``mount.x``) takes it back."""
+    write_slot_plant(folder / "plant.yaml", shift)
     length, width, thickness = PLATE
     corners = [[-length / 2, -width / 2], [length / 2, -width / 2]]
     corners += [[length / 2, width / 2], [-length / 2, width / 2]]
@@ -136,6 +140,8 @@ def write_plate_plan(folder: Path, ik: Path, seed: int = 0) -> Path:
         "seat": {"frame": "pocket", "depth": LEDGE[0]},
         "search": {"seed": seed},
     }
+    if shift:
+        plan["mount"] = {"x": [-shift]}
     path = folder / "plan.yaml"
     path.write_text(yaml.safe_dump(plan, sort_keys=False))
     return path

@@ -337,3 +337,30 @@ def test_every_mount_searched_is_answered_and_listed(tmp_path, capsys):
     assert all(m["blocked"]["stage"] == "manway" for m in record["mounts"])
     report = (out / "report.md").read_text()
     assert "| +20 | +0 | +0.0 | infeasible |" in report
+
+
+def test_the_first_mount_that_plans_is_kept_else_the_furthest_answers(tmp_path, monkeypatch):
+    """Each mount's search stubbed: the nearest two fail (the second further, in the
+    removal), the third plans, the fourth is never searched. With the third failing too,
+    the answer is the second's, whose search got furthest. Phases are summed over the
+    mounts searched."""
+    from dampath.plan_mount import moves, place
+    from dampath.planning import Outcome
+
+    def run(self):
+        k = [0.0, 0.01, 0.02, 0.03].index(self.move[0])
+        if k in ok:
+            return Outcome(ok=True, phases={"screening": 1.0})
+        phase = "removal" if k == 1 else "install"
+        blocked = {"ok": False, "phase": phase, "segment": "side_1", "stage": f"s{k}"}
+        return Outcome(candidates=[blocked], blocked=blocked, phases={"screening": 1.0})
+
+    monkeypatch.setattr(Planning, "run", run)
+    path = plan_file(tmp_path, **{"mount.x": [0.03, 0.02, 0.01, 0.0]})
+    config = load(PlanConfig, path)
+    for ok, kept, searched in (({2, 3}, 0.02, 3), (set(), 0.01, 4)):
+        planning, outcome = place(Planning(config, path, move=moves(config.mount)[0]))
+        assert planning.move[0] == kept and len(outcome.mounts) == searched
+        assert [m["dx_m"] for m in outcome.mounts] == [0.0, 0.01, 0.02, 0.03][:searched]
+        assert outcome.phases["screening"] == searched
+        assert outcome.ok == bool(ok)

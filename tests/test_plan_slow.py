@@ -14,6 +14,7 @@ import math
 
 import numpy as np
 import pytest
+import yaml
 
 from conftest import CONFIGS, exact_engine
 from dampath.cli import main
@@ -25,13 +26,15 @@ from slot_plant import SLOT, SLOT_LENGTH, slot_margin, write_plate_plan
 pytestmark = pytest.mark.slow
 
 IK = CONFIGS / "ik_job.yaml"
+SHIFT = 0.03  #: m: the plant's mount this far off in x; the plan's one mount move takes it back
 
 
 @pytest.fixture(scope="module")
 def planned(tmp_path_factory):
-    """The one-plate plan in the slot plant, planned and verified by the command."""
+    """The one-plate plan in the slot plant, planned and verified by the command, the
+    plant's mount 30 mm off in x and the plan's one mount move taking it back."""
     here = tmp_path_factory.mktemp("slot")
-    path = write_plate_plan(here, IK)
+    path = write_plate_plan(here, IK, shift=SHIFT)
     code = main(["plan", str(path), "--out", str(here / "out"), "--quiet"])
     return here, code
 
@@ -51,6 +54,26 @@ def test_the_plan_is_written_only_verified(planned):
     assert job.ik.joint_limits.margin_rad == pytest.approx(math.radians(2.0), abs=1e-4)
     first = (here / "out" / "payload_plate.yaml").read_text().splitlines()[0]
     assert "as the plan's dam gives it" in first and "cut" not in first  # a given dam
+
+
+def test_a_moved_mount_s_jobs_run_in_the_plant_beside_them(planned):
+    """The mount moved by the plan: the jobs name plant.yaml beside them, whose base is the
+    plant's moved by -30 mm in x (the preset's: an independent reading of the files), and
+    plan.json and report.md say so."""
+    here, _ = planned
+    out = here / "out"
+    for name in ("install.yaml", "remove.yaml"):
+        assert yaml.safe_load((out / name).read_text())["scene"] == "plant.yaml"
+    given = yaml.safe_load((here / "plant.yaml").read_text())["robot"]["base_xyz"]
+    placed = yaml.safe_load((out / "plant.yaml").read_text())["robot"]["base_xyz"]
+    assert placed == pytest.approx([given[0] - SHIFT, *given[1:]], abs=1e-12)
+    preset = yaml.safe_load((CONFIGS / "plants" / "westinghouse_51.yaml").read_text())
+    assert placed == pytest.approx(preset["robot"]["base_xyz"], abs=1e-12)
+    job = Job.from_yaml(out / "install.yaml")
+    assert np.allclose(job.plant.base_pose[:3, 3], placed, atol=1e-12)
+    record = json.loads((out / "plan.json").read_text())
+    assert record["mount_move"] == {"dx_m": -SHIFT, "dy_m": 0.0, "dyaw_deg": 0.0}
+    assert "moved -30.0 mm in x" in (out / "report.md").read_text()
 
 
 def test_the_job_reports_no_clearance_an_independent_engine_does_not_confirm(planned):
@@ -125,7 +148,7 @@ def test_every_planned_transfer_keeps_d_s_by_an_independent_clearance(planned):
 def test_the_same_seed_gives_the_same_job_files(planned, tmp_path):
     """The same inputs and seed, planned again from another folder: the same job files."""
     here, _ = planned
-    path = write_plate_plan(tmp_path, IK)
+    path = write_plate_plan(tmp_path, IK, shift=SHIFT)
     assert main(["plan", str(path), "--out", str(tmp_path / "out"), "--quiet"]) == 0
-    for name in ("install.yaml", "remove.yaml", "payload_plate.yaml"):
+    for name in ("install.yaml", "remove.yaml", "payload_plate.yaml", "plant.yaml"):
         assert (tmp_path / "out" / name).read_bytes() == (here / "out" / name).read_bytes()
