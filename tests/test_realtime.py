@@ -40,12 +40,22 @@ def test_a_tick_leaves_nothing_for_the_cyclic_collector(method):
 
 
 def test_gc_paused_pauses_and_restores():
+    """Paused inside; after: a cycle made inside is collected, none is left frozen, the
+    collector is as it was."""
+    import weakref
+
+    class Node:
+        pass
+
     assert gc.isenabled()
     with gc_paused():
         assert not gc.isenabled() and gc.get_freeze_count() > 0
-        cycle: list = []
-        cycle.append(cycle)  # garbage only a collection finds
+        cycle = Node()
+        cycle.self = cycle  # garbage only a collection finds
+        alive = weakref.ref(cycle)
         del cycle
+        assert alive() is not None  # not collected while paused
+    assert alive() is None
     assert gc.isenabled() and gc.get_freeze_count() == 0
     gc.disable()
     try:

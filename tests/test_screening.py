@@ -52,3 +52,44 @@ def test_a_pose_out_of_reach_gives_no_configuration(take):
     far = pose.copy()
     far[:3, 3] += [3.0, 0.0, 0.0]
     assert reach_pose(job.robot, scene, job.ik, far, [job.config.start.seed], steps=60) == []
+
+
+
+def test_a_seed_held_off_its_pose_stops_when_it_no_longer_gains(take):
+    """A seed held still 0.2 m off its pose (a stub solver: its tick moves nothing, as
+    at a limit or a damper): converge stops after STALL steps, not its 400, and gives
+    None, or the seed within an ``accept`` of 0.3 m; one gaining 0.001 mm a step (below
+    the tolerance in STALL steps) stops too; the real tick still converges on a reachable
+    pose (the taught START's)."""
+    from types import SimpleNamespace
+
+    from dampath.methods import METHODS
+    from dampath.screening import STALL, converge
+    from dampath.result import StepStatus
+
+    class Held:
+        def __init__(self, gain):
+            self.steps, self.gain = 0, gain
+
+        def fk(self, q):
+            pose = np.eye(4)
+            pose[0, 3] = 0.2 - self.gain * self.steps
+            return pose
+
+        def step(self, q, twist, dt, target):
+            self.steps += 1
+            return SimpleNamespace(status=StepStatus.SOLVED, qdot=np.zeros_like(q))
+
+    q0 = np.zeros(8)
+    for gain in (0.0, 1e-6):
+        held = Held(gain)
+        assert converge(held, np.eye(4), q0, 0.05, 400, 0.05, 0.2, (1e-4, 1e-3)) is None
+        assert held.steps == STALL
+    held = Held(0.0)
+    got = converge(held, np.eye(4), q0, 0.05, 400, 0.05, 0.2, (1e-4, 1e-3), (0.3, 0.1))
+    assert got is not None and np.array_equal(got, q0) and held.steps == STALL
+    job, scene, pose = take
+    free = METHODS["qp"](job.robot, scene.__class__(parts=(), base_pose=scene.base_pose), job.ik)
+    q = converge(free, pose, np.array(job.config.start.seed), 0.05, 400, 0.05, 0.2, (1e-4, 1e-3))
+    assert q is not None
+    assert np.linalg.norm(job.placed.fk(q)[:3, 3] - pose[:3, 3]) <= 1e-4

@@ -23,7 +23,7 @@ from dampath.distances.coherence import Coherence
 from dampath.distances.narrow_phase import narrow_phase
 from dampath.distances.pairs import build_pairs
 from dampath.distances.rows import contact_rows
-from dampath.distances.shapes import body_bounds, convex_shape, payload_object
+from dampath.distances.shapes import body_bounds, kept_shape, payload_object
 from dampath.errors import InputError, NumericalError, RobotModelError
 from dampath.robots.robot import Robot
 from dampath.scene import Scene
@@ -83,7 +83,7 @@ class DistanceEngine:
         solid_part = [p for p, part in enumerate(scene.parts) for _ in part.solids]
         for k, solid in enumerate(self.solids):
             name = f"{scene.parts[solid_part[k]].name}.{k}"
-            shape = convex_shape(solid)
+            shape = kept_shape(solid)
             geometry.addGeometryObject(pin.GeometryObject(name, 0, 0, pin.SE3.Identity(), shape))
         self.pairs = build_pairs(
             robot,

@@ -96,8 +96,10 @@ def payload_shape(payload: Payload) -> coal.CollisionGeometry:
     return coal.Box(*payload.size) if payload.outline is None else convex_shape(payload.solid())
 
 
-#: coal's twin of a scene solid, made once while it is among the last 8192 measured.
-_twin = KeptByIdentity(convex_shape, 8192)
+#: coal's twin of a scene solid (:func:`convex_shape`), made once while it is among the
+#: last 8192 used: every distance engine of a plant, and every payload clearance in it,
+#: shares it (a coal shape is not changed by a distance query).
+kept_shape = KeptByIdentity(convex_shape, 8192)
 
 
 def payload_clearance(scene: Scene, pose: np.ndarray) -> tuple[str, float]:
@@ -124,7 +126,7 @@ def payload_clearance(scene: Scene, pose: np.ndarray) -> tuple[str, float]:
             break
         name, solid = solids[k]
         result = coal.DistanceResult()
-        distance = coal.distance(box, transform, _twin(solid), identity, request, result)
+        distance = coal.distance(box, transform, kept_shape(solid), identity, request, result)
         if distance < best[1]:
             best = (name, float(distance))
     return best
