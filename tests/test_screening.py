@@ -54,7 +54,6 @@ def test_a_pose_out_of_reach_gives_no_configuration(take):
     assert reach_pose(job.robot, scene, job.ik, far, [job.config.start.seed], steps=60) == []
 
 
-
 def test_a_seed_held_off_its_pose_stops_when_it_no_longer_gains(take):
     """A seed held still 0.2 m off its pose (a stub solver: its tick moves nothing, as
     at a limit or a damper): converge stops after STALL steps, not its 400, and gives
@@ -64,8 +63,8 @@ def test_a_seed_held_off_its_pose_stops_when_it_no_longer_gains(take):
     from types import SimpleNamespace
 
     from dampath.methods import METHODS
-    from dampath.screening import STALL, converge
     from dampath.result import StepStatus
+    from dampath.screening import STALL, converge
 
     class Held:
         def __init__(self, gain):
