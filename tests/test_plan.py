@@ -364,3 +364,61 @@ def test_the_first_mount_that_plans_is_kept_else_the_furthest_answers(tmp_path, 
         assert [m["dx_m"] for m in outcome.mounts] == [0.0, 0.01, 0.02, 0.03][:searched]
         assert outcome.phases["screening"] == searched
         assert outcome.ok == bool(ok)
+
+
+def test_a_carry_in_joints_tries_the_pre_seat_when_no_approach_passes(tmp_path, monkeypatch):
+    """IK and the transfers stubbed: every transfer to an approach configuration fails,
+    one to the pre-seat configuration passes. The carry is then that transfer, the insert
+    starts where it ends (the pre-seat configuration's tool pose, in the seat's frame:
+    its forward kinematics, computed again here), and no approach stage is run."""
+    import dampath.planning as planning_module
+    from dampath.plan import in_frame
+    from dampath.screening import Reached
+
+    path = plan_file(tmp_path)
+    planning = Planning(load(PlanConfig, path), path)
+    home = planning.plant.home(planning.robot.n)
+    at_approach, at_pre = home + 0.01, home - 0.01
+
+    def reach(robot, scene, ik, goal, seeds, **kwargs):
+        q = at_pre if np.allclose(goal, pre) else at_approach
+        return [Reached(q, 1.0, "far")]
+
+    transfers, chained = [], []
+
+    def transfer(self, name, segment, start, goal, *args, **kwargs):
+        transfers.append(goal)
+        return {"name": name, "transfer": goal.tolist()} if goal is at_pre else None
+
+    def chain(self, job, q, where):
+        chained.append(job.config.stages)
+        return q + 1.0
+
+    monkeypatch.setattr(planning_module, "reach_pose", reach)
+    monkeypatch.setattr(Planning, "transfer", transfer)
+    monkeypatch.setattr(Planning, "chain", chain)
+    seats = planning.seats(0.0)
+    name = planning.order[0]
+    grip = planning.grips[name][0]
+    seat_tool = planning.seat_tool(seats[name], grip)
+    pre = along_axis(planning.nozzle, seat_tool, -planning.config.seat.pre_seat)
+    approach = along_axis(planning.nozzle, pre, -0.25)
+    frame = planning.config.seat.frame
+    insert = planning.path_stage(
+        f"{name} insert", name, [(frame, pre, 0.0), (frame, seat_tool, 3.0)], holds=name
+    )
+    release = planning.path_stage(
+        f"{name} release", name, [(frame, seat_tool, 0.0), (frame, pre, 3.0)], seated=[name]
+    )
+    got = planning.carry_in_joints(
+        name, grip, seats, [], home, approach, pre, [insert, release], {"phase": "install"}
+    )
+    assert got is not None
+    stages, q = got
+    assert [s["name"] for s in stages] == [f"{name} carry", f"{name} insert", f"{name} release"]
+    assert [g is at_approach for g in transfers] == [True, False]
+    assert np.array_equal(q, at_pre + 1.0)
+    xyz, rpy = in_frame(planning.plant.frame(frame), planning.fk(at_pre))
+    assert stages[1]["path"][0]["xyz"] == xyz and stages[1]["path"][0]["rpy"] == rpy
+    assert stages[1]["path"][1:] == insert["path"][1:] and stages[2] == release
+    assert insert["path"][0]["xyz"] != xyz  # the given insert is left as it was

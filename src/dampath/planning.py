@@ -592,7 +592,10 @@ class Planning(RemovalSearch, Verification):
         pulled-out configuration, the takes found and ``search.ik_seeds`` random seeds;
         for each clear configuration kept, OMPL's transfer to it holding the plate, then
         the tool's path from there to the pre-seat pose and the ``later`` stages (insert,
-        release). The stages and the configuration after the withdrawal, or None."""
+        release). When none passes, the same to the pre-seat pose itself, the insert then
+        starting where the transfer ends (the straight approach can fail where the arm
+        must change its branch on the way in). The stages and the configuration after the
+        withdrawal, or None."""
         config, search = self.config, self.config.search
         s = config.seat
         grips = {n: self.chosen.get(n) for n in seated} | {name: grip}
@@ -606,40 +609,49 @@ class Planning(RemovalSearch, Verification):
         )
         job = self.job([probe], seats, grips, q_pulled, search.rate_hz)
         scene = job.scene(job.config.stages[0])
-        rng = np.random.default_rng([search.seed, 1, self._carries])
-        self._carries += 1
         lower, upper = self.robot.limits.lower, self.robot.limits.upper
-        seeds = [q_pulled, *self._found[-search.ik_seeds :]]
-        seeds += [rng.uniform(lower, upper) for _ in range(search.ik_seeds)]
-        with self.phase("screening"):
-            found = reach_pose(self.robot, scene, self.ik, approach, seeds, avoid=True)
-        clear = [r.q for r in found if r.clearance >= self.carry_ds][: search.configurations]
-        if not clear:
-            self.record(
-                {**where, "stage": f"{name} carry (IK)"}, False, "no IK solution clear of d_s"
-            )
-        for c, q_approach in enumerate(clear):
-            here = {**where, "carry_configuration": c}
-            carry = self.transfer(
-                f"{name} carry", name, q_pulled, q_approach, seats, seated, name, here, grip
-            )
-            if carry is None:
-                continue
-            stages = [
-                self.path_stage(
-                    f"{name} approach",
-                    name,
-                    [(s.frame, self.fk(q_approach), 0.0), (s.frame, pre, config.times.approach)],
-                    holds=name,
-                    seated=seated,
-                    safety_distance=self.carry_ds,
-                ),
-                *later,
-            ]
-            job = self.job(stages, seats, grips, q_approach, search.rate_hz)
-            q = self.chain(job, q_approach, here)
-            if q is not None:
-                return [carry, *stages], q
+        count = self._carries
+        self._carries += 1
+        for stream, (goal, to) in enumerate(((approach, "approach"), (pre, "pre-seat")), 1):
+            rng = np.random.default_rng([search.seed, stream, count])
+            seeds = [q_pulled, *self._found[-search.ik_seeds :]]
+            seeds += [rng.uniform(lower, upper) for _ in range(search.ik_seeds)]
+            with self.phase("screening"):
+                found = reach_pose(self.robot, scene, self.ik, goal, seeds, avoid=True)
+            clear = [r.q for r in found if r.clearance >= self.carry_ds]
+            clear = clear[: search.configurations]
+            label = f"{name} carry" if to == "approach" else f"{name} carry to the pre-seat"
+            if not clear:
+                self.record(
+                    {**where, "stage": f"{label} (IK)"}, False, "no IK solution clear of d_s"
+                )
+            for c, q_goal in enumerate(clear):
+                here = {**where, "carry_to": to, "carry_configuration": c}
+                carry = self.transfer(
+                    f"{name} carry", name, q_pulled, q_goal, seats, seated, name, here, grip
+                )
+                if carry is None:
+                    continue
+                if to == "approach":
+                    first = self.path_stage(
+                        f"{name} approach",
+                        name,
+                        [(s.frame, self.fk(q_goal), 0.0), (s.frame, pre, config.times.approach)],
+                        holds=name,
+                        seated=seated,
+                        safety_distance=self.carry_ds,
+                    )
+                    stages = [first, *later]
+                else:  # the insert from where the transfer ends
+                    xyz, rpy = in_frame(self.plant.frame(s.frame), self.fk(q_goal))
+                    insert = dict(later[0])
+                    insert["path"] = [{**later[0]["path"][0], "xyz": xyz, "rpy": rpy}]
+                    insert["path"] += later[0]["path"][1:]
+                    stages = [insert, *later[1:]]
+                job = self.job(stages, seats, grips, q_goal, search.rate_hz)
+                q = self.chain(job, q_goal, here)
+                if q is not None:
+                    return [carry, *stages], q
         return None
 
     def transfer(
