@@ -95,3 +95,36 @@ def test_an_ompl_transfer_keeps_d_s_along_every_edge_by_python_fcl():
     assert least_along(exact_engine(job.placed, scene), path) > 0.02
     again = planner().plan(start, goal, seed=5)
     assert all(np.array_equal(x, y) for x, y in zip(path, again, strict=True))
+
+
+def test_a_transfer_s_probe_answers_free_as_an_exact_engine_does():
+    """The probe's detection distance is what the transfer keeps + 10 mm (0.04 m here,
+    the IK file's 0.10 otherwise); along a random walk of configurations (the probe kept,
+    as OMPL's checks run it), whether each is clear by a floor below that (the planner's:
+    what it keeps, or less where an end of the transfer is nearer) is what an exact
+    engine says, and no distance is reported farther than it is."""
+    from dampath.job import PROBE_REACH, _probing
+
+    job = Job.from_yaml(TAUGHT / "install_dam.yaml")
+    stage = next(s for s in job.config.stages if s.transfer is not None)
+    scene = job.scene(stage)
+    keep = job.ik.distances.safety_distance + job.config.transfer.margin
+    ik = _probing(job.ik, keep)
+    assert ik.distances.detection_distance == pytest.approx(keep + PROBE_REACH)
+    assert _probing(job.ik, 1.0) is job.ik  # never farther than the IK file's
+    probe = METHODS["qp"](job.robot, scene, ik)
+    exact = exact_engine(job.placed, scene)
+    rng = np.random.default_rng(3)
+    lower, upper = job.robot.limits.lower, job.robot.limits.upper
+    q = job.plant.home(job.robot.n)
+    floors = (0.02, 0.0236 - 1e-9, 0.03, keep + PROBE_REACH - 1e-4)  # link3/link5: 23.6 mm
+    answers = {floor: [] for floor in floors}
+    for _ in range(300):
+        q = np.clip(q + rng.normal(0.0, 0.05, q.shape), lower, upper)
+        true = float(exact.compute(q).distance.min())
+        got = float(probe.distances(q).distance.min())
+        assert got <= true + 1e-9  # never farther than it is
+        for floor in floors:
+            assert (got > floor) == (true > floor), (floor, got, true)
+            answers[floor].append(true > floor)
+    assert 0 < sum(answers[0.02]) < 300  # both answers seen

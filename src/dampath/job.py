@@ -404,7 +404,8 @@ class Job:
             self._plans[k] = [q, *vias, np.array(stage.transfer, dtype=float)]
         if k not in self._plans:
             transfer = self.config.transfer
-            probe = METHODS["qp"](self.robot, scene, ik)
+            keep = ik.distances.safety_distance + transfer.margin  # m, what OMPL's path keeps
+            probe = METHODS["qp"](self.robot, scene, _probing(ik, keep))
             tick = ik.joint_limits  # the tick's own margin, where wider: a plan stays outside it
             margin = self.robot.by_kind(
                 max(transfer.revolute_margin, tick.margin_rad),
@@ -414,7 +415,7 @@ class Job:
                 lambda x: float(probe.distances(x).distance.min()),
                 self.robot.limits.lower + margin,
                 self.robot.limits.upper - margin,
-                ik.distances.safety_distance + transfer.margin,
+                keep,
                 ik.distances.safety_distance - 1e-6,
                 checks=transfer.checks,
             )
@@ -423,6 +424,24 @@ class Job:
             except ScenarioError as exc:
                 raise ScenarioError(f"stages[{k}] ({stage.name}): {exc}") from None
         return self._plans[k]
+
+
+#: m: how far past what a transfer keeps its probe measures pairs exactly (:func:`_probing`).
+PROBE_REACH = 0.01
+
+
+def _probing(ik: IKConfig, keep: float) -> IKConfig:
+    """``ik`` with the detection distance a transfer's validity needs, ``keep`` (m, what
+    the path keeps) + ``PROBE_REACH``, where that is nearer than the IK file's: OMPL asks
+    only whether a configuration keeps ``keep``, and every pair nearer than the
+    detection distance is measured exactly, the others reported no nearer than it, so
+    the answers are the same, and fewer pairs are measured (a random configuration has
+    no coherence to spare a measure)."""
+    reach = keep + PROBE_REACH
+    if reach >= ik.distances.detection_distance:
+        return ik
+    distances = ik.distances.model_copy(update={"detection_distance": reach})
+    return ik.model_copy(update={"distances": distances})
 
 
 def _ends(path: Any) -> tuple[WaypointConfig, ...]:
