@@ -337,6 +337,7 @@ def test_every_mount_searched_is_answered_and_listed(tmp_path, capsys):
     assert all(m["blocked"]["stage"] == "manway" for m in record["mounts"])
     report = (out / "report.md").read_text()
     assert "| +20 | +0 | +0.0 | infeasible |" in report
+    assert "at this mount" in report and "(over the 2 mounts searched)" in report
 
 
 def test_the_first_mount_that_plans_is_kept_else_the_furthest_answers(tmp_path, monkeypatch):

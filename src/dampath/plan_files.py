@@ -193,7 +193,10 @@ def report(planning: Planning, outcome: Outcome) -> str:
     """report.md: what was planned or what blocked, the choice, the figures, the phases."""
     lines = [f"# dampath plan: {planning.source}", ""]
     phases = ", ".join(f"{k} {v:.0f} s" for k, v in outcome.phases.items())
+    if len(outcome.mounts) > 1:
+        phases = f"{phases} (over the {len(outcome.mounts)} mounts searched)"
     tried = len(outcome.candidates)
+    tried = f"{tried} at this mount" if len(outcome.mounts) > 1 else f"{tried}"
     if outcome.ok:
         roll = outcome.choice["seat_roll_deg"]
         seats = (
