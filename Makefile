@@ -31,7 +31,7 @@ demo: $(STAMP)  # the paper's demonstration, then the planned job on the Westing
 
 jobs: $(STAMP)  # the shipped jobs, planned and verified from configs/plans/ (docs/plants.md)
 	$(BIN)/dampath plan configs/plans/westinghouse_51.yaml --out configs/jobs/westinghouse_51
-	@echo "the CE preset's plan is answered infeasible for its estimated mount (exit 1, after an hour or more: docs/plants.md)"
+	@echo "the CE preset: no plan found for it yet (docs/plants.md, The CE preset has no job yet); its search may run for hours"
 	-$(BIN)/dampath plan configs/plans/ce_2700.yaml --out configs/jobs/ce_2700
 
 images: demo  # the README's pictures, from the demo's results
