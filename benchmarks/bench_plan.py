@@ -22,8 +22,7 @@ from pathlib import Path
 from dampath.config import load
 from dampath.plan import PlanConfig
 from dampath.plan_files import write_plan
-from dampath.plan_mount import moves, place
-from dampath.planning import Planning
+from dampath.plan_mount import nearest, place
 from dampath.results import result_folder
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -33,7 +32,7 @@ BUDGET_S = 600.0  # the issue's target per preset, install and removal, verifica
 def time_plan(path: Path) -> dict:
     began = time.monotonic()
     config = load(PlanConfig, path)
-    planning, outcome = place(Planning(config, path, move=moves(config.mount)[0]))
+    planning, outcome = place(nearest(config, path))
     with tempfile.TemporaryDirectory() as folder:
         write_plan(Path(folder), Path(folder), planning, outcome)
     total = time.monotonic() - began

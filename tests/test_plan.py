@@ -345,7 +345,7 @@ def test_the_first_mount_that_plans_is_kept_else_the_furthest_answers(tmp_path, 
     removal), the third plans, the fourth is never searched. With the third failing too,
     the answer is the second's, whose search got furthest. Phases are summed over the
     mounts searched."""
-    from dampath.plan_mount import moves, place
+    from dampath.plan_mount import nearest, place
     from dampath.planning import Outcome
 
     def run(self):
@@ -360,7 +360,7 @@ def test_the_first_mount_that_plans_is_kept_else_the_furthest_answers(tmp_path, 
     path = plan_file(tmp_path, **{"mount.x": [0.03, 0.02, 0.01, 0.0]})
     config = load(PlanConfig, path)
     for ok, kept, searched in (({2, 3}, 0.02, 3), (set(), 0.01, 4)):
-        planning, outcome = place(Planning(config, path, move=moves(config.mount)[0]))
+        planning, outcome = place(nearest(config, path))
         assert planning.move[0] == kept and len(outcome.mounts) == searched
         assert [m["dx_m"] for m in outcome.mounts] == [0.0, 0.01, 0.02, 0.03][:searched]
         assert outcome.phases["screening"] == searched

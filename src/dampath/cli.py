@@ -200,13 +200,12 @@ def plan(args: argparse.Namespace) -> tuple[str, int]:
     what blocked)."""
     from dampath.plan import PlanConfig
     from dampath.plan_files import plan_files, write_plan
-    from dampath.plan_mount import moves, place
-    from dampath.planning import Planning
+    from dampath.plan_mount import nearest, place
 
     path = as_path(args.config)
     config = validate(PlanConfig, read_yaml(path), str(path))
     note = (lambda text: None) if args.quiet else _note
-    first = Planning(config, path, note, _progress(args.quiet), moves(config.mount)[0])
+    first = nearest(config, path, note, _progress(args.quiet))
     out = Path(args.out)
     writes = plan_files(first)
     with result_folder(out, "plan", args.force, names=FLAGS, writes=writes) as staging:

@@ -249,6 +249,20 @@ def moved_plant(data: dict, move: tuple[float, float, float], source: str) -> di
     return {**data, "robot": moved}
 
 
+def move_record(move: tuple[float, float, float]) -> dict:
+    """A move of the mount from the plant's, as plan.json gives it (m, m, deg)."""
+    return {"dx_m": move[0], "dy_m": move[1], "dyaw_deg": deg(move[2])}
+
+
+def move_words(move: tuple[float, float, float]) -> str:
+    """A move of the mount in words: "moved +10.0 mm in x, -5.0 mm in y, turned +1.00 deg"
+    (in the world; the turn about its z at the base)."""
+    return (
+        f"moved {1e3 * move[0]:+.1f} mm in x, {1e3 * move[1]:+.1f} mm in y, "
+        f"turned {deg(move[2]):+.2f} deg"
+    )
+
+
 def payload_file(segment: str) -> str:
     """The name of a planned job's payload file for ``segment`` (beside its job files)."""
     return f"payload_{segment}.yaml"

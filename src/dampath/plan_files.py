@@ -17,7 +17,7 @@ from pathlib import Path
 
 import yaml
 
-from dampath.plan import deg, payload_file
+from dampath.plan import move_record, move_words, payload_file
 from dampath.planning import Outcome, Planning
 from dampath.report import finite
 
@@ -85,13 +85,11 @@ def plant_text(planning: Planning, out: Path) -> str:
     if isinstance(data.get("payload"), str):
         payload = Path(planning.config.scene).parent / data["payload"]
         data["payload"] = relative(planning, out, str(payload))
-    dx, dy, dyaw = planning.move
     source = relative(planning, out, planning.config.scene)
     lines = [
-        f"# The plant {source}, its mount placed by `dampath plan` (PLAN.yaml `mount`): moved",
-        f"# {1e3 * dx:+.1f} mm in x and {1e3 * dy:+.1f} mm in y (world), turned {deg(dyaw):+.2f}"
-        " deg about the world's z",
-        "# at the base. The jobs beside it run in this plant. Do not edit by hand.",
+        f"# The plant {source}, its mount placed by `dampath plan` (PLAN.yaml `mount`):",
+        f"# {move_words(planning.move)} (in the world, the turn about its z at the base).",
+        "# The jobs beside it run in this plant. Do not edit by hand.",
     ]
     body = yaml.safe_dump(data, sort_keys=False, default_flow_style=None, width=100)
     return "\n".join(lines) + "\n" + body
@@ -151,17 +149,12 @@ def plan_record(planning: Planning, outcome: Outcome) -> dict:
         "choice": outcome.choice,
         "blocked": outcome.blocked,
         "budget_spent": outcome.budget_spent,
-        "mount_move": mount_move(planning.move),
+        "mount_move": move_record(planning.move),
         "mounts": outcome.mounts,
         "phases_s": outcome.phases,
         "verification": {kind: figures(s) for kind, s in outcome.verified.items()},
         "candidates": outcome.candidates,
     }
-
-
-def mount_move(move: tuple[float, float, float]) -> dict:
-    """The move of the mount from the plant's (m, m, deg)."""
-    return {"dx_m": move[0], "dy_m": move[1], "dyaw_deg": deg(move[2])}
 
 
 def figures(summary: dict) -> dict:
@@ -257,14 +250,12 @@ def report(planning: Planning, outcome: Outcome) -> str:
 
 def mount_lines(planning: Planning, outcome: Outcome) -> list[str]:
     """report.md's lines on the mount: where the plan placed it, and every mount searched."""
-    dx, dy, dyaw = planning.move
     lines = []
     if any(planning.move):
         placed = "placed" if outcome.ok else "the furthest search's"
         lines += [
             "",
-            f"The mount ({placed}): moved {1e3 * dx:+.1f} mm in x, {1e3 * dy:+.1f} mm in y, "
-            f"turned {deg(dyaw):+.2f} deg from the plant's"
+            f"The mount ({placed}): {move_words(planning.move)} from the plant's"
             + (f"; the jobs run in `{PLANT}`." if outcome.ok else "."),
         ]
     if outcome.mounts:

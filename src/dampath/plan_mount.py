@@ -16,9 +16,11 @@ from __future__ import annotations
 
 import itertools
 import math
+from collections.abc import Callable
 from pathlib import Path
 
-from dampath.plan import MountConfig, PlanConfig, deg
+from dampath.job import Progress
+from dampath.plan import MountConfig, PlanConfig, move_record, move_words
 from dampath.planning import Outcome, Planning, furthest
 
 #: m: the lever that makes a yaw of the base (rad) a distance, to order the moves.
@@ -35,9 +37,7 @@ def row(move: tuple[float, float, float], outcome: Outcome) -> dict:
     """plan.json's line for one mount searched."""
     answer = "planned" if outcome.ok else "budget spent" if outcome.budget_spent else "infeasible"
     return {
-        "dx_m": move[0],
-        "dy_m": move[1],
-        "dyaw_deg": deg(move[2]),
+        **move_record(move),
         "answer": answer,
         "candidates": len(outcome.candidates),
         "time_s": round(sum(outcome.phases.values()), 1),
@@ -45,9 +45,19 @@ def row(move: tuple[float, float, float], outcome: Outcome) -> dict:
     }
 
 
+def nearest(
+    config: PlanConfig,
+    source: Path,
+    note: Callable[[str], None] = lambda text: None,
+    progress: Progress | None = None,
+) -> Planning:
+    """The plan at the nearest mount of ``config.mount``: made (its inputs checked)
+    before any search, then given to :func:`place`."""
+    return Planning(config, source, note, progress, moves(config.mount)[0])
+
+
 def place(first: Planning) -> tuple[Planning, Outcome]:
-    """Search ``first``'s plan at each mount of its ``mount`` (``first`` is the nearest
-    move's, made by the caller so that its inputs are checked before any search): the
+    """Search ``first``'s plan (:func:`nearest`) at each mount of its ``mount``: the
     planning and outcome of the mount that planned, else of the one that got furthest,
     its ``mounts`` every mount searched and its ``phases`` the sum over them (s)."""
     config: PlanConfig = first.config
@@ -56,10 +66,7 @@ def place(first: Planning) -> tuple[Planning, Outcome]:
     assert tuple(todo[0]) == first.move, "the first planning is the nearest mount's"
     for k, move in enumerate(todo):
         if k:
-            first.note(
-                f"mount {k + 1} of {len(todo)}: moved {1e3 * move[0]:+.0f} mm in x, "
-                f"{1e3 * move[1]:+.0f} mm in y, {deg(move[2]):+.1f} deg"
-            )
+            first.note(f"mount {k + 1} of {len(todo)}: {move_words(move)}")
         planning = first if k == 0 else _again(first, move)
         outcome = planning.run()
         tried.append((planning, outcome))
